@@ -1,0 +1,99 @@
+"""Electric supply circuits coupled to the magnet fluxes (MODEL §3).
+
+Per magnet k:  N i_b(k) = G φ̇_k + R_eff,k φ_k   (from electromagnetics.mec)
+Full frame, branch b = {k1, k2} ∈ {14, 23}:
+    u_B − R_w (i_14 + i_23) = R_b i_b + N (φ̇_k1 + φ̇_k2).
+The six unknowns (φ̇_1..4, i_14, i_23) form a linear system; eliminating
+φ̇_k = (N i_b − R_eff,k φ_k)/G leaves a 2×2 system for the currents, solved
+exactly (same result as the 6×6 solve, see tests).
+Quarter model: u − R_el i = N φ̇ (MODEL §3), with the per-magnet equivalent
+u_q = u_B/2, R_el = R_b/2 + R_w of the full circuit.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .params import MagnetCircuit, SupplyCircuit
+
+BRANCH_OF_MAGNET = np.array([0, 1, 1, 0])  # magnets 1,2,3,4 -> branch 14 (0) / 23 (1)
+
+
+def full_circuit_rates(phi, R_eff, u_B, magnet: MagnetCircuit, supply: SupplyCircuit):
+    """Flux rates φ̇ (…,4) and branch currents (i_14, i_23) (…,2) of the full frame."""
+    phi = np.asarray(phi, dtype=float)
+    R_eff = np.asarray(R_eff, dtype=float)
+    N, G = magnet.turns, magnet.G_S
+    R14, R23 = supply.branch_resistances
+    Rw = supply.R_w_ohm
+    u = np.asarray(u_B, dtype=float)
+    a14 = R14 + Rw + 2.0 * N * N / G
+    a23 = R23 + Rw + 2.0 * N * N / G
+    rphi = R_eff * phi
+    r14 = u + N / G * (rphi[..., 0] + rphi[..., 3])
+    r23 = u + N / G * (rphi[..., 1] + rphi[..., 2])
+    det = a14 * a23 - Rw * Rw
+    i14 = (a23 * r14 - Rw * r23) / det
+    i23 = (a14 * r23 - Rw * r14) / det
+    i = np.stack([i14, i23], axis=-1)
+    ib = i[..., BRANCH_OF_MAGNET]
+    phidot = (N * ib - rphi) / G
+    return phidot, i
+
+
+def full_circuit_matrix(R_eff, magnet: MagnetCircuit, supply: SupplyCircuit):
+    """The 6×6 matrix A and the flux-dependent right-hand side map of the full
+    circuit, A·(φ̇_1..4, i_14, i_23) = b; used by tests and the linearization."""
+    N, G = magnet.turns, magnet.G_S
+    Rb = supply.branch_resistances
+    Rw = supply.R_w_ohm
+    A = np.zeros((6, 6))
+    for k in range(4):
+        A[k, k] = G
+        A[k, 4 + BRANCH_OF_MAGNET[k]] = -N
+    for b, (k1, k2) in enumerate(((0, 3), (1, 2))):
+        A[4 + b, k1] = N
+        A[4 + b, k2] = N
+        A[4 + b, 4 + b] = Rb[b] + Rw
+        A[4 + b, 4 + 1 - b] = Rw
+    return A
+
+
+def quarter_equivalent(supply: SupplyCircuit):
+    """Per-magnet equivalent (u_q/u_B, R_el) of the full circuit: u_q = u_B/2,
+    R_el = R_b/2 + R_w with R_b the mean branch resistance (identical magnets
+    in phase and equal branches give identical fluxes)."""
+    R14, R23 = supply.branch_resistances
+    return 0.5, 0.25 * (R14 + R23) + supply.R_w_ohm
+
+
+def quarter_circuit_rate(phi, R_eff, u_B, magnet: MagnetCircuit, supply: SupplyCircuit):
+    """Flux rate and current of the quarter circuit u_q − R_el i = N φ̇, N i = G φ̇ + R_eff φ.
+
+    u_B is the full supply voltage; the quarter sees u_B/2 (quarter_equivalent).
+    """
+    frac, R_el = quarter_equivalent(supply)
+    N, G = magnet.turns, magnet.G_S
+    u = frac * np.asarray(u_B, dtype=float)
+    rphi = np.asarray(R_eff) * np.asarray(phi)
+    phidot = (N * u / R_el - rphi) / (G + N * N / R_el)
+    i = (u - N * phidot) / R_el
+    return phidot, i
+
+
+def quarter_time_constant(R_eff, magnet: MagnetCircuit, supply: SupplyCircuit):
+    """Current/flux time constant τ = (G + N²/R_el)/R_eff of a magnet (quarter circuit)."""
+    _, R_el = quarter_equivalent(supply)
+    return (magnet.G_S + magnet.turns**2 / R_el) / np.asarray(R_eff)
+
+
+def full_time_constants(R_eff, magnet: MagnetCircuit, supply: SupplyCircuit):
+    """Time constants of the linear full circuit at frozen geometry: −1/eig of
+    ∂φ̇/∂φ (4 values, ascending)."""
+    R_eff = np.asarray(R_eff, dtype=float)
+    J = np.zeros((4, 4))
+    base, _ = full_circuit_rates(np.zeros(4), R_eff, 0.0, magnet, supply)
+    for k in range(4):
+        e = np.zeros(4)
+        e[k] = 1.0
+        J[:, k] = full_circuit_rates(e, R_eff, 0.0, magnet, supply)[0] - base
+    return np.sort(-1.0 / np.linalg.eigvals(J).real)

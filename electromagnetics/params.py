@@ -1,0 +1,107 @@
+"""Parameter dataclasses of the electromagnetic building blocks (MODEL.md §3).
+
+Defaults are the reference brake; the rationale of every value is in
+docs/model.md. Units are in the field names.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+MU0 = 4e-7 * 3.141592653589793  # vacuum permeability, H/m (the 1e-9 revision is irrelevant here)
+
+
+class ElectromagneticsError(ValueError):
+    """A parameter of the electromagnetic model is out of its allowed range."""
+
+
+def _check(obj, name: str, lo: float | None, hi: float | None, lo_open=True, hi_open=True):
+    value = getattr(obj, name)
+    prefix = getattr(obj, "_section", type(obj).__name__)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ElectromagneticsError(f"{prefix}.{name} = {value!r}: must be a number")
+    bad = value != value
+    if lo is not None:
+        bad |= value <= lo if lo_open else value < lo
+    if hi is not None:
+        bad |= value >= hi if hi_open else value > hi
+    if bad:
+        lo_s = "-inf" if lo is None else f"{lo:g}"
+        hi_s = "inf" if hi is None else f"{hi:g}"
+        br = ("(" if lo_open else "[") + f"{lo_s}, {hi_s}" + (")" if hi_open else "]")
+        raise ElectromagneticsError(f"{prefix}.{name} = {value!r}: must be in {br}")
+
+
+@dataclass(frozen=True)
+class AirGap:
+    """Effective air gap s = s0 + s_h (sqrt(1 + (Δy/y_h)²) − 1) + Δz (MODEL §3, thesis §3.2)."""
+
+    s0_m: float = 1.0e-3
+    s_h_m: float = 2.0e-3
+    y_h_m: float = 10.0e-3
+    _section = "air_gap"
+
+    def __post_init__(self):
+        _check(self, "s0_m", 0.0, 0.05)
+        _check(self, "s_h_m", 0.0, 0.05, lo_open=False)
+        _check(self, "y_h_m", 0.0, 0.2)
+
+
+@dataclass(frozen=True)
+class MagnetCircuit:
+    """Magnetic equivalent circuit of one corner magnet (MODEL §3).
+
+    turns: coil windings N.
+    iron_reluctance_per_H: iron reluctance of the whole magnet (pole shoes and
+        rail) seen by the coil, distributed over the element branches ∝ 1/A_e.
+    G_S: transformer eddy-current conductance, Θ_G = G φ̇ (A per Wb/s = S).
+    Rv_inf_per_H: asymptotic motional eddy reluctance, R_v(v) = R_v∞ v/(v+v_e).
+    v_e_m_per_s: velocity scale of the motional eddy MMF.
+    lead_decay: motional weights w_e ∝ exp(−lead_decay·e/(n_e−1)), mean 1
+        (0: uniform; larger: the leading element loses more flux).
+    """
+
+    turns: float = 320.0
+    iron_reluctance_per_H: float = 6.0e3
+    G_S: float = 150.0
+    Rv_inf_per_H: float = 1.4e4
+    v_e_m_per_s: float = 15.0
+    lead_decay: float = 1.6
+    _section = "magnet"
+
+    def __post_init__(self):
+        _check(self, "turns", 0.0, 1e5)
+        _check(self, "iron_reluctance_per_H", 0.0, 1e8, lo_open=False)
+        _check(self, "G_S", 0.0, 1e6)
+        _check(self, "Rv_inf_per_H", 0.0, 1e8, lo_open=False)
+        _check(self, "v_e_m_per_s", 0.0, 1e3)
+        _check(self, "lead_decay", 0.0, 20.0, lo_open=False)
+
+
+@dataclass(frozen=True)
+class SupplyCircuit:
+    """Supply of the four coils: two branches 14 and 23 in parallel (MODEL §3).
+
+    u_B - R_w (i14 + i23) = R_b i_b + N (φ̇_k1 + φ̇_k2),  R_b = R_14_ohm or R_23_ohm
+    (coils of the branch plus their own wiring); R_w is the shared wiring.
+    """
+
+    u_B_V: float = 110.0
+    R_w_ohm: float = 0.5
+    R_14_ohm: float = 13.0
+    R_23_ohm: float = 13.0
+    _section = "supply"
+
+    def __post_init__(self):
+        _check(self, "u_B_V", 0.0, 1e4, lo_open=False)
+        _check(self, "R_w_ohm", 0.0, 1e3, lo_open=False)
+        _check(self, "R_14_ohm", 0.0, 1e4)
+        _check(self, "R_23_ohm", 0.0, 1e4)
+
+    @property
+    def branch_resistances(self):
+        """(R_14, R_23) in ohm."""
+        return (float(self.R_14_ohm), float(self.R_23_ohm))
+
+
+def dataclass_fields(cls) -> list[str]:
+    return [f.name for f in fields(cls)]
