@@ -1,0 +1,98 @@
+"""Derived quantities of a parameter set: what a brake engineer checks first.
+
+Attraction per magnet, branch currents, current time constant, inductance,
+frame modes with the magnets attracted, static friction coefficient, motional
+flux drop (MODEL.md §9 calibration targets).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from electromagnetics.circuit import full_time_constants, quarter_time_constant
+from geometry.frame_fe import frame_stiffness, pad_stiffness
+from geometry.modal import FrameModes, frame_modes, mode_pivots
+
+from . import model_core as mc
+from .params import BrakeParams
+
+KMH = 1.0 / 3.6
+
+
+def reference_state(p: BrakeParams, v_v: float = 0.0):
+    """Centred magnets at steady flux: (core, phi (4,), CoreEval)."""
+    core = mc.core_from_params(p)
+    q0 = np.zeros((4, 3))
+    phi = mc.steady_flux(core, q0, v_v, p.supply.u_B_V)
+    return core, phi, mc.evaluate(core, q0, q0, phi, v_v, p.supply.u_B_V)
+
+
+def attracted_modes(p: BrakeParams) -> FrameModes:
+    """Frame modes with pads and the magnetic lateral stiffness of the attracted magnets."""
+    core, phi, _ = reference_state(p)
+    K_mag = mc.magnetic_lateral_stiffness(core, phi)
+    return frame_modes(p.frame, K_extra=K_mag)
+
+
+@dataclass(frozen=True)
+class FrameMatrices:
+    """Mechanical matrices of the 12-DOF frame (MODEL §2): M, K_f, pads, damping D = b K_f."""
+
+    M: np.ndarray
+    K_f: np.ndarray
+    K_pad: np.ndarray
+    D_pad: np.ndarray
+    pad_rows: np.ndarray
+    K_mag: np.ndarray
+    b_s: float  # stiffness-proportional damping factor
+    f_mode_hz: float  # second asymmetric in-plane mode, magnets attracted
+
+    @property
+    def D(self) -> np.ndarray:
+        return self.b_s * self.K_f + self.D_pad
+
+
+def frame_matrices(p: BrakeParams) -> FrameMatrices:
+    """Assemble the frame matrices; b = 2ζ/ω at the second asymmetric mode."""
+    from geometry.modal import mass_matrix
+
+    fs = frame_stiffness(p.frame)
+    core, phi, _ = reference_state(p)
+    K_mag = mc.magnetic_lateral_stiffness(core, phi)
+    modes = frame_modes(p.frame, K_extra=K_mag, fs=fs)
+    f = float(modes.freq_hz[modes.second_asymmetric()])
+    b = 2.0 * p.damping.modal_damping_ratio / (2 * np.pi * f)
+    return FrameMatrices(M=mass_matrix(p.frame), K_f=fs.K, K_pad=pad_stiffness(p.frame, fs),
+                         D_pad=pad_stiffness(p.frame, fs, damping=True), pad_rows=fs.pad_rows,
+                         K_mag=K_mag, b_s=b, f_mode_hz=f)
+
+
+def derived(p: BrakeParams) -> dict:
+    """The `derived` block of `mtb-mbs params` (SI and engineering units named)."""
+    core, phi, ev = reference_state(p)
+    _, phi100, ev100 = reference_state(p, 100 * KMH)
+    modes = attracted_modes(p)
+    i2 = int(modes.second_asymmetric())
+    R_eff = ev.R_eff
+    tau_q = float(quarter_time_constant(R_eff[0], p.magnet, p.supply))
+    taus = full_time_constants(R_eff, p.magnet, p.supply)
+    elem_drop = 1.0 - ev100.phi_e[0] / ev.phi_e[0]
+    return {
+        "attraction_per_magnet_kN": [float(x) for x in ev.F_z.sum(axis=1) / 1e3],
+        "normal_force_per_magnet_kN": [float(x) for x in ev.F_N.sum(axis=1) / 1e3],
+        "branch_currents_A": {"i14": float(ev.i[0]), "i23": float(ev.i[1])},
+        "flux_per_magnet_Wb": [float(x) for x in phi],
+        "current_time_constant_s": tau_q,
+        "circuit_time_constants_s": [float(t) for t in taus],
+        "inductance_per_magnet_H": float(p.magnet.turns**2 / R_eff[0]),
+        "coil_power_per_magnet_W": float(ev.i[0] ** 2 * 0.5 * (p.supply.R_14_ohm + p.supply.R_23_ohm) / 2),
+        "static_friction_coefficient": float(core.law.mu(0.0)),
+        "flux_drop_100kmh": float(1.0 - phi100[0] / phi[0]),
+        "element_flux_drop_100kmh": [float(x) for x in elem_drop],
+        "frame_modes_hz": [float(f) for f in modes.freq_hz],
+        "frame_mode_labels": list(modes.labels),
+        "second_asymmetric_mode_hz": float(modes.freq_hz[i2]),
+        "second_asymmetric_mode_index": i2,
+        "mode_pivots_xi_eta_m": mode_pivots(modes, i2).tolist(),
+    }
