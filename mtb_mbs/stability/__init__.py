@@ -1,0 +1,28 @@
+"""Generic stability toolkit (MODEL §7, thesis §3.3-3.5).
+
+Works on any parametric autonomous system  x' = f(t, x, v_v)  given as an
+object with a method ``rhs(t, x, v_v)`` (and optionally ``steady_state``,
+``power_terms``, ``observables``, ``input_rhs`` used by the energy, time
+simulation and control modules).  Plain callables are wrapped with
+:class:`ParametricSystem`.
+
+Velocities are in m/s inside; ``_kmh`` only at the user interface.
+"""
+from mtb_mbs.stability.steady import (ParametricSystem, SteadyStateError,
+                                      quasi_steady_state, steady_branch)
+from mtb_mbs.stability.eigen import (jacobian_fd, eigen_analysis, EigenResult,
+                                     critical_pair)
+from mtb_mbs.stability.hopf import (HopfPoint, SweepResult, velocity_sweep,
+                                    find_hopf_points, velocity_grid_kmh)
+from mtb_mbs.stability.energy import (EnergySplit, energy_linear_mode,
+                                      energy_per_cycle, energy_sweep)
+from mtb_mbs.stability.timesim import SimResult, simulate, limit_cycle_stats
+
+__all__ = [
+    "ParametricSystem", "SteadyStateError", "quasi_steady_state", "steady_branch",
+    "jacobian_fd", "eigen_analysis", "EigenResult", "critical_pair",
+    "HopfPoint", "SweepResult", "velocity_sweep", "find_hopf_points",
+    "velocity_grid_kmh",
+    "EnergySplit", "energy_linear_mode", "energy_per_cycle", "energy_sweep",
+    "SimResult", "simulate", "limit_cycle_stats",
+]
