@@ -1,0 +1,43 @@
+"""The reference parameter set meets the calibration targets of MODEL.md §9."""
+import numpy as np
+import pytest
+
+from mtb_mbs.derived import attracted_modes, derived
+from mtb_mbs.params import load_params
+
+
+@pytest.fixture(scope="module")
+def d():
+    return derived(load_params())
+
+
+def test_attraction_per_magnet_80kN_within_10_percent(d):
+    for f in d["attraction_per_magnet_kN"]:
+        assert 72.0 <= f <= 88.0
+
+
+def test_current_time_constant_between_02_and_06_s(d):
+    assert 0.2 <= d["current_time_constant_s"] <= 0.6
+    # the slowest mode of the full circuit is the common one, equal to the quarter's
+    assert max(d["circuit_time_constants_s"]) == pytest.approx(d["current_time_constant_s"], rel=0.15)
+
+
+def test_second_asymmetric_mode_at_28_Hz_with_corners_yawing(d):
+    assert 27.0 <= d["second_asymmetric_mode_hz"] <= 29.0
+    modes = attracted_modes(load_params())
+    i = modes.second_asymmetric()
+    assert modes.yaw_fraction[i] > 0.5, modes.description[i]
+
+
+def test_motional_flux_drop_20_to_30_percent_leading_endpiece_most(d):
+    assert 0.20 <= d["flux_drop_100kmh"] <= 0.30
+    drops = np.asarray(d["element_flux_drop_100kmh"])
+    assert np.argmax(drops) == 0 and np.all(np.diff(drops) < 0)
+
+
+def test_dry_friction_has_static_plateau(d):
+    from mtb_mbs.friction import characteristic
+
+    law = characteristic(load_params().friction.characteristic)
+    assert law.dmu_dv(0.0) == pytest.approx(0.0, abs=1e-12)
+    assert 0.15 <= d["static_friction_coefficient"] <= 0.25
