@@ -1,0 +1,65 @@
+"""`mtb-mbs animate RESULTS_DIR`: self-contained 3D vibration animation (meshcat HTML) of a run.
+
+Usage: mtb-mbs animate RESULTS_DIR [-o FILE.html] [--t0 S --t1 S] [--scale X] [--fps N]
+                       [--color-by normal_force|stick_slip] [--contact-sheet FILE.png] [--screenshot]
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    """Add the `animate` subcommand to an argparse subparsers object (sets func=run)."""
+    from mtb_mbs.animation import COLOR_MODES
+    p = subparsers.add_parser(
+        "animate", help="write a self-contained 3D vibration animation (HTML) of a results directory",
+        description="Write a self-contained meshcat HTML (opens offline) of the frame vibration of a run: "
+                    "rails, magnets, brake elements coloured by normal force or stick/slip, deformed beams; "
+                    "the vibration is amplified by --scale. URL fragment #t=<s> pauses at a time.")
+    p.add_argument("results_dir", metavar="RESULTS_DIR", help="results directory of `mtb-mbs run`")
+    p.add_argument("-o", "--output", metavar="FILE.html", default=None,
+                   help="output HTML (default RESULTS_DIR/animation.html)")
+    p.add_argument("--t0", type=float, default=None, metavar="S", help="start time in s (default: first sample)")
+    p.add_argument("--t1", type=float, default=None, metavar="S", help="end time in s (default: last sample)")
+    p.add_argument("--scale", type=float, default=None, metavar="X",
+                   help="vibration amplification (default: peak magnet-end displacement = 5 %% of magnet length)")
+    p.add_argument("--fps", type=int, default=30, metavar="N", help="frames per second (default 30)")
+    p.add_argument("--color-by", choices=COLOR_MODES, default="normal_force",
+                   help="element colour: normal force or stick/slip (|v_rel| < 2 eps_v)")
+    p.add_argument("--contact-sheet", metavar="FILE.png", default=None,
+                   help="also write a contact-sheet PNG (top views, operating deflection shape, spectrum)")
+    p.add_argument("--screenshot", action="store_true",
+                   help="add a headless-chromium screenshot of the HTML to the contact sheet")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> int:
+    """Execute `animate`; returns the exit status (2 on bad input, message on stderr)."""
+    from mtb_mbs.animation import AnimationInputError, contact_sheet, export_animation
+    try:
+        out = export_animation(args.results_dir, args.output, t0=args.t0, t1=args.t1, scale=args.scale,
+                               fps=args.fps, color_by=args.color_by)
+        print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB)")
+        if args.contact_sheet:
+            cs = contact_sheet(args.results_dir, args.contact_sheet, t0=args.t0, t1=args.t1, scale=args.scale,
+                               color_by=args.color_by, screenshot=args.screenshot)
+            print(f"wrote {cs}")
+    except AnimationInputError as exc:
+        print(f"mtb-mbs animate: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def main(argv=None) -> int:
+    """Stand-alone entry point (python -m mtb_mbs.cli_animate RESULTS_DIR ...)."""
+    parser = argparse.ArgumentParser(prog="mtb-mbs")
+    sub = parser.add_subparsers(dest="command", required=True)
+    register(sub)
+    args = parser.parse_args(["animate", *(sys.argv[1:] if argv is None else argv)])
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
