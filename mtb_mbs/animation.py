@@ -251,7 +251,10 @@ def default_scale(frame, q: np.ndarray, peak_fraction: float = DEFAULT_PEAK_FRAC
 def _meshes(frame, elements):
     """Magnet, element, rail and beam-segment meshes from geometry.meshes (body coordinates)."""
     from geometry import meshes as gm
-    magnet = gm.magnet_mesh(frame)
+    try:
+        magnet = gm.magnet_mesh(frame, elements)     # element height sets the coil body's bottom
+    except TypeError:
+        magnet = gm.magnet_mesh(frame)
     elems = list(gm.element_meshes(frame, elements))
     return gm, magnet, elems
 
@@ -293,6 +296,7 @@ class AnimationData:
     statics: list = field(default_factory=list)      # (path, vertices, faces, rgb int, opacity, matrix 4x4)
     movers: list = field(default_factory=list)       # (path, vertices, faces, rgb int, opacity)
     color_range: tuple = (0.0, 1.0)
+    extent_m: float = 3.0                            # overall length of the frame (camera distance)
 
     @property
     def n_frames(self) -> int:
@@ -400,7 +404,7 @@ def build_animation(results, t0=None, t1=None, scale=None, fps=30, color_by="nor
     poses = corner_world_poses(frame, q, scale)
     rgb, crange = _element_colors(res, ft, color_by)
     data = AnimationData(t0=t0, t1=t1, fps=fps, scale=scale, color_by=color_by, frame_times=ft, poses=poses,
-                         color_range=crange)
+                         color_range=crange, extent_m=float(frame.magnet_pitch_m + frame.magnet_length_m))
 
     gm, magnet, elems = _meshes(frame, elements)
     mz = np.asarray(magnet.vertices)[:, 2]
@@ -473,7 +477,9 @@ def _commands(data: AnimationData) -> list[dict]:
         m = _matrix(pos[0], quat[0])
         cmds.append(SetTransform(m, mpath(path)).lower())
     # camera: oblique view from front-right above; meshcat's camera frame is rotated (y up)
-    cam = [2.3, 2.1, 2.0]      # rotated coords (x, z_world, -y_world): world (2.3, -2.0, 2.1)
+    size = max(float(data.extent_m), 0.5)
+    cw = np.array([0.80, -0.70, 0.72]) * size        # world position of the camera, looking at the origin
+    cam = [float(cw[0]), float(cw[2]), float(-cw[1])]  # meshcat's camera frame is rotated: (x, z, -y)
     cmds.append(SetProperty("position", cam, mpath("/Cameras/default/rotated/<object>")).lower())
 
     frames = np.arange(data.n_frames, dtype=np.float32)
@@ -528,6 +534,11 @@ _BOOT_JS = r"""
     viewer.animator.pause();
     viewer.animator.seek(frame / meta.fps);
     viewer.animator.display_progress(frame / meta.fps);
+  }
+  if (/(?:^|&)nogui(?:&|$)/.test(window.location.hash.replace(/^#/, ""))) {
+    var st = document.createElement("style");
+    st.textContent = ".dg.ac, .dg.main, #mtb-info { display: none !important; }";
+    document.head.appendChild(st);
   }
   applyHash();
   window.addEventListener("hashchange", applyHash);
@@ -688,7 +699,8 @@ def _outline(mesh) -> np.ndarray:
     return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]])
 
 
-def _draw_top(ax, frame, poses, magnet_ol, elem_ols, elem_rgb=None, nominal=True, n_s=21, lw=1.5):
+def _draw_top(ax, frame, poses, magnet_ol, elem_ols, elem_rgb=None, nominal=True, n_s=21, lw=1.5, ghost=False):
+    """Top view: nominal frame (grey dashed), magnets with elements, deformed beams; ghost = outlines only."""
     X = _corner_positions(frame)
     s = np.linspace(0, 1, n_s)
     zero = np.column_stack([X, np.zeros(4)])
@@ -699,6 +711,14 @@ def _draw_top(ax, frame, poses, magnet_ol, elem_ols, elem_rgb=None, nominal=True
         for b in beam_specs(frame):
             P = beam_centerline(frame, b, zero, s)
             ax.plot(P[:, 0], P[:, 1], color="0.75", lw=0.8, ls="--")
+    if ghost:
+        for k in range(4):
+            c = _transform_pts(poses[k], magnet_ol)
+            ax.plot(c[:, 0], c[:, 1], color="#2060c0", lw=0.9, ls=":")
+        for b in beam_specs(frame):
+            P = beam_centerline(frame, b, poses, s)
+            ax.plot(P[:, 0], P[:, 1], color="#2060c0", lw=1.0, ls=":")
+        return
     for k in range(4):
         c = _transform_pts(poses[k], magnet_ol)
         ax.fill(c[:, 0], c[:, 1], color="#8090a0", alpha=0.35, lw=0)
@@ -713,6 +733,11 @@ def _draw_top(ax, frame, poses, magnet_ol, elem_ols, elem_rgb=None, nominal=True
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
+
+
+def _end_weights(frame) -> np.ndarray:
+    """Weights (12,) turning q into magnet-end displacement magnitudes (x, y: 1; psi: L/2)."""
+    return np.tile([1.0, 1.0, 0.5 * float(frame.magnet_length_m)], 4)
 
 
 def _transform_pts(pose, pts):
@@ -786,11 +811,12 @@ def contact_sheet(results_dir, out_png=None, t0=None, t1=None, scale=None, n_fra
         f_d, Q = ods
         amp = np.abs(Q)
         s_ods = default_scale(res.frame, amp[None]) if np.max(amp) > 0 else 1.0
-        for ph, ls in ((0.0, "-"), (0.5 * np.pi, ":")):
-            shape = np.real(Q * np.exp(1j * ph))
-            p = corner_world_poses(res.frame, shape, s_ods)
-            _draw_top(ax, res.frame, p, mol, eols, nominal=(ph == 0.0), lw=1.5 if ls == "-" else 1.0)
-        ax.set_title(f"ODS at {f_d:.2f} Hz (phase 0°, 90°), x{s_ods:.3g}", fontsize=9)
+        # phase of the largest real part first, then a quarter period later (dotted)
+        ph0 = -float(np.angle(Q.reshape(-1)[np.argmax(np.abs(Q.reshape(-1) * _end_weights(res.frame)))]))
+        for ph, ghost in ((ph0, False), (ph0 + 0.5 * np.pi, True)):
+            p = corner_world_poses(res.frame, np.real(Q * np.exp(1j * ph)), s_ods)
+            _draw_top(ax, res.frame, p, mol, eols, nominal=not ghost, ghost=ghost)
+        ax.set_title(f"ODS at {f_d:.2f} Hz (solid; dotted a quarter period later), x{s_ods:.3g}", fontsize=9)
     else:
         ax.text(0.5, 0.5, "no oscillation found\nin the window", ha="center", va="center", transform=ax.transAxes)
         ax.set_title("operating deflection shape", fontsize=9)
@@ -808,6 +834,9 @@ def contact_sheet(results_dir, out_png=None, t0=None, t1=None, scale=None, n_fra
         if ods is not None:
             ax.axvline(ods[0], color="r", lw=0.8, ls="--", label=f"{ods[0]:.2f} Hz")
         ax.set_xlim(0, min(f[-1], 10 * ods[0]) if ods is not None else f[-1])
+        pk = float(np.max(P[1:]))
+        if pk > 0:
+            ax.set_ylim(pk * 1e-8, pk * 10)
         ax.set_xlabel("f (Hz)")
         ax.set_ylabel("power (a.u.)")
         ax.legend(fontsize=7)
@@ -844,18 +873,26 @@ def find_chromium() -> str | None:
 
 def screenshot_html(html, out_png, t: float | None = None, frame: int | None = None,
                     window=(800, 600), chromium: str | None = None, timeout_s: float = 90.0,
-                    virtual_time_ms: int = 5000) -> Path:
-    """Headless Chromium (SwiftShader WebGL) screenshot of an exported HTML, paused at sim time t or frame."""
+                    virtual_time_ms: int = 5000, hide_gui: bool = True) -> Path:
+    """Headless Chromium (SwiftShader WebGL) screenshot of an exported HTML, paused at sim time t or frame.
+
+    The URL fragment is #t=<s> or #frame=<n> (pause there), plus &nogui (hide controls and caption).
+    """
     exe = chromium or find_chromium()
     if exe is None:
         raise FileNotFoundError("chromium not found (install it, e.g. apt-get install -y chromium)")
     html = Path(html).resolve()
     out = Path(out_png).resolve()
     url = html.as_uri()
+    frag = []
     if frame is not None:
-        url += f"#frame={int(frame)}"
+        frag.append(f"frame={int(frame)}")
     elif t is not None:
-        url += f"#t={float(t)!r}"
+        frag.append(f"t={float(t)!r}")
+    if hide_gui:
+        frag.append("nogui")
+    if frag:
+        url += "#" + "&".join(frag)
     with tempfile.TemporaryDirectory(prefix="mtb-chromium-") as prof:
         cmd = [exe, "--headless", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
                "--disable-gpu", "--no-first-run", "--disable-background-networking",
