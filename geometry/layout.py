@@ -1,0 +1,253 @@
+"""Layout of the brake frame and of the brake elements (MODEL.md §1–2).
+
+Parameters are frozen dataclasses, SI units in the field names. Defaults are
+the *reference brake*: an illustrative mainline MTB, not manufacturer data.
+The beam sections are calibrated so that the frame's second in-plane mode
+antisymmetric about the vehicle's longitudinal axis, with the magnets
+attracted (lateral magnetic stiffness 1.6 MN/m per magnet), lies at 28 Hz
+and is a corner-yaw mode (MODEL §9, thesis §3.2); see
+`geometry.modal.calibration_report`.
+
+Conventions (docs/architecture.md): vehicle frame x forward, y left, z up;
+corners 1 front-left, 2 front-right, 3 rear-right, 4 rear-left (index 0..3);
+body coordinates (xi, eta) of a magnet measured from its reference point along
+the vehicle axes, no mirroring between left and right magnets.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class GeometryError(ValueError):
+    """A geometry parameter or argument is outside its allowed range."""
+
+
+def _check(obj, name: str, lo: float | None, hi: float | None, lo_open=True, hi_open=True):
+    """Raise GeometryError "<section>.<name> = v: must be in (lo, hi)" unless lo < v < hi."""
+    value = getattr(obj, name)
+    prefix = getattr(obj, "_section", type(obj).__name__)
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise GeometryError(f"{prefix}.{name} = {value!r}: must be a number")
+    value = float(value)
+    bad = not math.isfinite(value)
+    if lo is not None:
+        bad |= value <= lo if lo_open else value < lo
+    if hi is not None:
+        bad |= value >= hi if hi_open else value > hi
+    if bad:
+        if lo is not None and hi is None:
+            rng = f"> {lo:g}" if lo_open else f">= {lo:g}"
+        elif lo is None and hi is not None:
+            rng = f"< {hi:g}" if hi_open else f"<= {hi:g}"
+        else:
+            lo_s = "-inf" if lo is None else f"{lo:g}"
+            hi_s = "inf" if hi is None else f"{hi:g}"
+            rng = "in " + ("(" if lo_open else "[") + f"{lo_s}, {hi_s}" + (")" if hi_open else "]")
+        raise GeometryError(f"{prefix}.{name} = {getattr(obj, name)!r}: must be {rng}")
+
+
+@dataclass(frozen=True)
+class BeamSection:
+    """Cross-section of a planar beam: E, G, area A, second moment I (bending in the x–y plane).
+
+    shear_factor κ: 0 means Euler–Bernoulli; κ > 0 adds Timoshenko shear
+    flexibility with shear area κA (κ ≈ 0.44 for a square hollow section
+    bending about a side axis, 5/6 for a solid rectangle).
+    Default: steel square hollow section 60 x 60 x 4 mm (the reference connecting beam).
+    """
+
+    E_Pa: float = 210e9
+    G_Pa: float = 81e9
+    A_m2: float = 8.96e-4
+    I_m4: float = 4.707e-7
+    shear_factor: float = 0.0
+    _section = "beam"
+
+    def __post_init__(self):
+        _check(self, "E_Pa", 0.0, None)
+        _check(self, "G_Pa", 0.0, None)
+        _check(self, "A_m2", 0.0, None)
+        _check(self, "I_m4", 0.0, None)
+        _check(self, "shear_factor", 0.0, 1.0, lo_open=False, hi_open=False)
+
+
+def square_hollow_section(width_m: float, wall_m: float, *, E_Pa: float = 210e9, G_Pa: float = 81e9,
+                          shear_factor: float = 0.0) -> BeamSection:
+    """Steel square hollow section (sharp corners): A = b² − (b−2t)², I = (b⁴ − (b−2t)⁴)/12."""
+    if not (width_m > 0 and 0 < wall_m < width_m / 2):
+        raise GeometryError(f"square_hollow_section: width_m = {width_m!r} must be > 0 and "
+                            f"wall_m = {wall_m!r} in (0, width_m/2)")
+    bi = width_m - 2 * wall_m
+    return BeamSection(E_Pa=E_Pa, G_Pa=G_Pa, A_m2=width_m**2 - bi**2, I_m4=(width_m**4 - bi**4) / 12.0,
+                       shear_factor=shear_factor)
+
+
+def round_tube_section(diameter_m: float, wall_m: float, *, E_Pa: float = 210e9, G_Pa: float = 81e9,
+                       shear_factor: float = 0.0) -> BeamSection:
+    """Circular steel tube: A = π(D² − d²)/4, I = π(D⁴ − d⁴)/64, d = D − 2t."""
+    if not (diameter_m > 0 and 0 < wall_m < diameter_m / 2):
+        raise GeometryError(f"round_tube_section: diameter_m = {diameter_m!r} must be > 0 and "
+                            f"wall_m = {wall_m!r} in (0, diameter_m/2)")
+    d = diameter_m - 2 * wall_m
+    return BeamSection(E_Pa=E_Pa, G_Pa=G_Pa, A_m2=math.pi * (diameter_m**2 - d**2) / 4.0,
+                       I_m4=math.pi * (diameter_m**4 - d**4) / 64.0, shear_factor=shear_factor)
+
+
+@dataclass(frozen=True)
+class ElementLayout:
+    """Brake elements of one magnet (MODEL §1): n_e elements front to rear.
+
+    The two endpieces have length `endpiece_length_m`; the n_e − 2 intermediate
+    elements share the rest of the magnet length (minus the n_e − 1 gaps
+    `gap_m`) equally. Effective pole area A_e = pole_width_m · length_e.
+    """
+
+    n_e: int = 5
+    endpiece_length_m: float = 0.15
+    gap_m: float = 0.01
+    pole_width_m: float = 0.0325
+    _section = "elements"
+
+    def __post_init__(self):
+        if isinstance(self.n_e, bool) or not isinstance(self.n_e, (int, np.integer)) or self.n_e < 2 or self.n_e > 100:
+            raise GeometryError(f"elements.n_e = {self.n_e!r}: must be an integer in [2, 100]")
+        _check(self, "endpiece_length_m", 0.0, 5.0)
+        _check(self, "gap_m", 0.0, 1.0, lo_open=False)
+        _check(self, "pole_width_m", 0.0, 0.5)
+
+
+# Calibrated reference sections (geometry.modal.calibration_report): with the attachments below the
+# second asymmetric structural mode, magnets attracted (1.6 MN/m per magnet), is at 27.96 Hz.
+# Track rod: steel tube Ø60.3 x 4 mm (A = 7.07e-4 m², I = 2.82e-7 m⁴);
+# connecting beam: steel SHS 60 x 60 x 4 mm (A = 8.96e-4 m², I = 4.71e-7 m⁴).
+REFERENCE_TRACK_ROD = round_tube_section(0.0603, 0.004)
+REFERENCE_CONN_BEAM = square_hollow_section(0.060, 0.004)
+
+
+@dataclass(frozen=True)
+class FrameLayout:
+    """Planar brake frame: four rigid corner magnets joined by four beams (MODEL §2).
+
+    gauge_m: lateral distance of the rail-head centre lines (left/right reference points).
+    magnet_pitch_m: longitudinal distance of the front and rear magnet centres.
+    magnet_length_m, magnet_mass_kg, magnet_yaw_inertia_kgm2: one corner magnet
+        (reference point = centre of mass); reference inertia m(L² + w²)/12 with w ≈ 0.18 m.
+    track_rod_attach_xi_m (a), track_rod_attach_eta_m (c): track rods (1–2 front,
+        4–3 rear) attach at xi = +a on front, −a on rear magnets, |eta| = c toward
+        the vehicle centre line (eta = −c on left, +c on right magnets).
+    conn_beam_attach_xi_m (b), conn_beam_attach_eta_m (e): connecting beams
+        (1–4 left, 2–3 right) attach at xi = −b on front, +b on rear magnets
+        (inner ends), eta inward by e.
+    Beam ends are rigidly clamped to the magnets. The transmission pads (left,
+    right) act in x at the midpoint of each connecting beam, stiffness and
+    damping each.
+    """
+
+    gauge_m: float = 1.5
+    magnet_pitch_m: float = 1.9
+    magnet_length_m: float = 1.0
+    magnet_mass_kg: float = 180.0
+    magnet_yaw_inertia_kgm2: float = 15.5
+    track_rod_attach_xi_m: float = 0.35
+    track_rod_attach_eta_m: float = 0.12
+    conn_beam_attach_xi_m: float = 0.30
+    conn_beam_attach_eta_m: float = 0.12
+    track_rod: BeamSection = field(default_factory=lambda: REFERENCE_TRACK_ROD)
+    conn_beam: BeamSection = field(default_factory=lambda: REFERENCE_CONN_BEAM)
+    pad_stiffness_N_per_m: float = 2.0e7
+    pad_damping_Ns_per_m: float = 2.0e4
+    _section = "frame"
+
+    def __post_init__(self):
+        _check(self, "gauge_m", 0.3, 5.0)
+        _check(self, "magnet_length_m", 0.05, 5.0)
+        _check(self, "magnet_mass_kg", 0.0, None)
+        _check(self, "magnet_yaw_inertia_kgm2", 0.0, None)
+        _check(self, "pad_stiffness_N_per_m", 0.0, None, lo_open=False)
+        _check(self, "pad_damping_Ns_per_m", 0.0, None, lo_open=False)
+        L, g = float(self.magnet_length_m), float(self.gauge_m)
+        _check(self, "magnet_pitch_m", L, 20.0)  # magnets must not overlap
+        half_L = 0.5 * L
+        _check(self, "track_rod_attach_xi_m", -half_L, half_L, lo_open=False, hi_open=False)
+        _check(self, "conn_beam_attach_xi_m", -half_L, half_L, lo_open=False, hi_open=False)
+        _check(self, "track_rod_attach_eta_m", 0.0, 0.5 * g, lo_open=False)
+        _check(self, "conn_beam_attach_eta_m", 0.0, 0.5 * g, lo_open=False)
+        if self.magnet_pitch_m - 2.0 * self.conn_beam_attach_xi_m <= 0.0:
+            raise GeometryError(
+                f"frame.conn_beam_attach_xi_m = {self.conn_beam_attach_xi_m!r}: must be < magnet_pitch_m/2 = "
+                f"{0.5 * self.magnet_pitch_m:g} (connecting beam length > 0)")
+        for name in ("track_rod", "conn_beam"):
+            if not isinstance(getattr(self, name), BeamSection):
+                raise GeometryError(f"frame.{name} = {getattr(self, name)!r}: must be a BeamSection")
+
+    # Geometry helpers (derived, not parameters)
+    def track_rod_length_m(self) -> float:
+        return self.gauge_m - 2.0 * self.track_rod_attach_eta_m
+
+    def conn_beam_length_m(self) -> float:
+        return self.magnet_pitch_m - 2.0 * self.conn_beam_attach_xi_m
+
+
+# Signs per corner (index 0..3 = corners 1, 2, 3, 4)
+FRONT_SIGN = np.array([1.0, 1.0, -1.0, -1.0])  # +1 front, -1 rear
+LEFT_SIGN = np.array([1.0, -1.0, -1.0, 1.0])   # +1 left,  -1 right
+
+
+def corner_nominal_positions(frame: FrameLayout) -> np.ndarray:
+    """World (x, y) of the four reference points, (4, 2): x = ±pitch/2 (front +), y = ±gauge/2 (left +)."""
+    return np.column_stack([FRONT_SIGN * 0.5 * frame.magnet_pitch_m, LEFT_SIGN * 0.5 * frame.gauge_m])
+
+
+def track_rod_attachments(frame: FrameLayout) -> np.ndarray:
+    """Body coordinates (xi, eta) of the track-rod attachment on each corner, (4, 2)."""
+    return np.column_stack([FRONT_SIGN * frame.track_rod_attach_xi_m, -LEFT_SIGN * frame.track_rod_attach_eta_m])
+
+
+def conn_beam_attachments(frame: FrameLayout) -> np.ndarray:
+    """Body coordinates (xi, eta) of the connecting-beam attachment on each corner, (4, 2)."""
+    return np.column_stack([-FRONT_SIGN * frame.conn_beam_attach_xi_m, -LEFT_SIGN * frame.conn_beam_attach_eta_m])
+
+
+@dataclass(frozen=True)
+class ElementArrays:
+    """Per-element arrays of one magnet, each (n_e,), front first (xi descending)."""
+
+    xi_m: np.ndarray
+    eta_m: np.ndarray
+    length_m: np.ndarray
+    area_m2: np.ndarray
+
+
+def element_lengths(frame: FrameLayout, elements: ElementLayout) -> np.ndarray:
+    """Element lengths (n_e,): endpieces fixed, intermediates share L − 2 l_end − (n_e−1) gap equally."""
+    n = int(elements.n_e)
+    L = float(frame.magnet_length_m)
+    rest = L - 2.0 * elements.endpiece_length_m - (n - 1) * elements.gap_m
+    if n == 2:
+        if rest < -1e-12:
+            raise GeometryError(
+                f"elements.endpiece_length_m = {elements.endpiece_length_m!r}: 2 endpieces + gap must fit in "
+                f"frame.magnet_length_m = {L:g} (need 2·endpiece + gap <= {L:g})")
+        return np.full(2, float(elements.endpiece_length_m))
+    if rest <= 1e-9 * L:
+        raise GeometryError(
+            f"elements.endpiece_length_m = {elements.endpiece_length_m!r}, elements.gap_m = {elements.gap_m!r}: "
+            f"2·endpiece + (n_e−1)·gap must be < frame.magnet_length_m = {L:g} (intermediate elements need length > 0)")
+    lengths = np.full(n, rest / (n - 2))
+    lengths[0] = lengths[-1] = elements.endpiece_length_m
+    return lengths
+
+
+def element_layout_arrays(frame: FrameLayout, elements: ElementLayout) -> ElementArrays:
+    """Contact points C_e at element centres (xi_e, 0), front endpiece first; A_e = pole_width · length_e."""
+    lengths = element_lengths(frame, elements)
+    n = lengths.size
+    front = 0.5 * frame.magnet_length_m
+    starts = front - np.concatenate([[0.0], np.cumsum(lengths[:-1] + elements.gap_m)])
+    xi = starts - 0.5 * lengths
+    if n == 2:  # elements at the two ends of the magnet
+        xi = np.array([front - 0.5 * lengths[0], -front + 0.5 * lengths[1]])
+    return ElementArrays(xi_m=xi, eta_m=np.zeros(n), length_m=lengths, area_m2=elements.pole_width_m * lengths)
