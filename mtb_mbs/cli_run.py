@@ -1,0 +1,67 @@
+"""`mtb-mbs run [SCENARIO] [-o DIR] [--no-animation]`: simulate a scenario, write the results directory."""
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import sys
+from pathlib import Path
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    """Add the `run` subcommand to an argparse subparsers object."""
+    p = subparsers.add_parser(
+        "run", help="simulate a scenario with the Exudyn frame model",
+        description="Simulate a scenario (name in scenarios/ or a TOML path; default reference_braking) "
+                    "and write timeseries.npz/.csv, params.json, summary.json and PNG plots.")
+    p.add_argument("scenario", nargs="?", default=None, help="scenario name or path (default: reference_braking)")
+    p.add_argument("-o", "--output", default=None, help="results directory (default: results/<scenario>)")
+    p.add_argument("--no-animation", action="store_true", help="do not export the 3D animation")
+    p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_run)
+    return p
+
+
+def cmd_run(args) -> int:
+    from mtb_mbs.params import ParameterError
+    from mtb_mbs.results import write_results
+    from mtb_mbs.scenario import load_scenario
+    from mtb_mbs.simulate import SimulationDiverged, run
+
+    try:
+        sc = load_scenario(args.scenario)
+    except ParameterError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.output) if args.output else Path("results") / sc.name
+    try:
+        res = run(sc, progress=not args.quiet)
+    except SimulationDiverged as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 3
+    summary = write_results(out, res, plots=not args.no_plots)
+    if not args.no_animation and importlib.util.find_spec("mtb_mbs.animation") is not None:
+        try:
+            from mtb_mbs.animation import export_animation
+
+            t = res.rows["t"]
+            export_animation(out, out / "animation.html", float(t[0]), float(t[-1]))
+        except ImportError as exc:
+            print(f"note: animation not exported ({exc})", file=sys.stderr)
+    f = summary["dominant_frequency_hz"]
+    print(f"{sc.name}: {summary['duration_s']:.3g} s simulated in {res.wall_solve_s:.3g} s "
+          f"(real-time factor {summary['real_time_factor']:.3g}); dominant brake-force frequency "
+          f"{f:.3g} Hz; vibrations grow: {summary['vibrations_grow']}; results in {out}")
+    return 0
+
+
+def main(argv=None) -> int:  # standalone use: python -m mtb_mbs.cli_run ...
+    ap = argparse.ArgumentParser(prog="mtb-mbs")
+    sub = ap.add_subparsers(dest="command", required=True)
+    register(sub)
+    args = ap.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,364 @@
+"""Exudyn multibody model of the full brake frame (MODEL §5).
+
+Four 2D rigid bodies (x, y, ψ) for the corner magnets; the frame flexibility
+as the condensed stiffness K_f (``geometry.frame_fe``) with stiffness-
+proportional damping D = b·K_f, b = 2ζ/ω at the frame's second asymmetric
+mode (MODEL §2), plus the transmission pads K_pad = k_pad·pad_rowsᵀpad_rows,
+D_pad = d_pad·pad_rowsᵀpad_rows, all in ONE ObjectGenericODE2 over the 12
+corner coordinates. All contact and magnetic forces of all elements come from
+ONE call of ``mtb_mbs.model_core.evaluate`` per right-hand-side evaluation
+(exact rigid-body kinematics); the four fluxes are ONE ObjectGenericODE1 whose
+right-hand side is the same evaluation's φ̇ (6×6 circuit solve, MODEL §3).
+
+Coupling of the two user functions: Exudyn calls the ODE1 right-hand side
+first and then the ODE2 force with the identical stage state (checked in
+tests/test_exudyn_model.py). The ODE1 function reads q, q̇ from
+``mbs.systemData`` (current configuration), evaluates the core once and caches
+the result; the ODE2 function reuses the cache when (t, q, q̇, φ) match
+exactly, otherwise it evaluates itself (e.g. for Exudyn's own Jacobians).
+
+Alternative frame (``frame="beams"``): track rods and connecting beams as
+ObjectBeamGeometricallyExact2D elements between their attachment points,
+joined rigidly to the magnets (revolute joint + rotation coordinate
+constraint); pads as coordinate springs at the connecting beams' midpoints.
+This variant needs an implicit or static solver (constraints); it exists as
+the cross-check of the condensed K_f (MODEL §2).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import exudyn as exu
+from exudyn.itemInterface import (
+    NodeRigidBody2D, ObjectRigidBody2D, NodeGenericODE1, ObjectGenericODE1,
+    ObjectGenericODE2, ObjectBeamGeometricallyExact2D, MarkerBodyRigid, MarkerNodeRigid,
+    MarkerNodePosition, MarkerNodeCoordinate, ObjectJointRevolute2D, ObjectConnectorCoordinate,
+    ObjectConnectorCoordinateSpringDamper, NodePointGround,
+)
+
+from mtb_mbs import model_core as mc
+
+_CUR = exu.ConfigurationType.Current
+FRAMES = ("condensed", "beams")
+
+
+
+
+@dataclass(frozen=True)
+class Drive:
+    """Prescribed inputs: vehicle velocity v_v(t) and supply voltage u_B(t).
+
+    v_v(t) = max(v_end, v0 + a·t) for a < 0 (min for a > 0): a constant
+    deceleration manoeuvre (thesis Fig. 3a: −1.5 m/s²). u_B(t) = u_before for
+    t < t_on, u_on for t_on ≤ t < t_off, 0 afterwards (current shutdown).
+    """
+
+    v0_m_s: float
+    accel_m_s2: float = 0.0
+    v_end_m_s: float = 0.0
+    u_on_V: float = 110.0
+    t_on_s: float = 0.0
+    t_off_s: float = math.inf
+    u_before_V: float = 0.0
+
+    def v(self, t: float) -> float:
+        v = self.v0_m_s + self.accel_m_s2 * t
+        if self.accel_m_s2 < 0.0:
+            return max(v, self.v_end_m_s)
+        if self.accel_m_s2 > 0.0:
+            return min(v, self.v_end_m_s)
+        return self.v0_m_s
+
+    def u(self, t: float) -> float:
+        if t < self.t_on_s:
+            return self.u_before_V
+        if t >= self.t_off_s:
+            return 0.0
+        return self.u_on_V
+
+    def v_array(self, t):
+        t = np.asarray(t, dtype=float)
+        v = self.v0_m_s + self.accel_m_s2 * t
+        if self.accel_m_s2 < 0.0:
+            return np.maximum(v, self.v_end_m_s)
+        if self.accel_m_s2 > 0.0:
+            return np.minimum(v, self.v_end_m_s)
+        return np.full_like(t, self.v0_m_s)
+
+    def u_array(self, t):
+        t = np.asarray(t, dtype=float)
+        return np.where(t < self.t_on_s, self.u_before_V, np.where(t >= self.t_off_s, 0.0, self.u_on_V))
+
+
+def core_stiffness(core, q, phi, v_v: float, u_B: float, h: float = 1e-7) -> np.ndarray:
+    """K_c = −∂Q/∂q (12×12) of the core forces at frozen flux φ, q̇ = 0 (central differences)."""
+    q = np.asarray(q, dtype=float).reshape(12)
+    z = np.zeros((4, 3))
+    K = np.empty((12, 12))
+    for j in range(12):
+        dq = np.zeros(12)
+        dq[j] = h
+        Qp = mc.evaluate(core, (q + dq).reshape(4, 3), z, phi, v_v, u_B).Q.reshape(12)
+        Qm = mc.evaluate(core, (q - dq).reshape(4, 3), z, phi, v_v, u_B).Q.reshape(12)
+        K[:, j] = -(Qp - Qm) / (2 * h)
+    return K
+
+
+def frame_damping_coefficient(params, K_extra=None) -> tuple[float, float]:
+    """b = 2ζ/ω at the frame's second asymmetric mode (MODEL §2 [choice]); returns (b, f_Hz)."""
+    from geometry.modal import frame_modes
+
+    fm = frame_modes(params.frame, K_extra=K_extra)
+    f = float(fm.freq_hz[fm.second_asymmetric()])
+    return 2.0 * float(params.damping.modal_damping_ratio) / (2.0 * math.pi * f), f
+
+
+@dataclass
+class ModelOptions:
+    frame: str = "condensed"
+    friction: bool = True
+    kinematics: str = "exact"
+    external_Q: np.ndarray | None = None   # constant generalized load (12,) on the corners
+    use_cache: bool = True
+    beam_n_sub: int = 8
+    beam_mass_per_length_kg_m: float = 0.0
+
+
+class MbsModel:
+    """Assembled Exudyn model. State: q, q̇ (12,) corner coordinates, φ (4,) fluxes."""
+
+    def __init__(self, params, drive: Drive, *, q0=None, qd0=None, phi0=None,
+                 options: ModelOptions | None = None, damping_b: float | None = None):
+        from geometry.frame_fe import frame_stiffness
+        from geometry.modal import mass_matrix
+
+        self.params = params
+        self.drive = drive
+        self.options = opt = options or ModelOptions()
+        if opt.frame not in FRAMES:
+            raise ValueError(f"frame = {opt.frame!r}: allowed {FRAMES}")
+        core = mc.core_from_params(params, kinematics=opt.kinematics, circuit="full")
+        self.core_nofriction = dataclasses.replace(core, friction_on=False)
+        self.core = core if opt.friction else self.core_nofriction
+        self.n_e = int(np.asarray(self.core.contacts.xi_m).shape[0])
+
+        fr = params.frame
+        fs = frame_stiffness(fr)
+        self.K_f = np.asarray(fs.K, dtype=float)
+        self.pad_rows = np.asarray(fs.pad_rows, dtype=float)
+        self.k_pad = float(fr.pad_stiffness_N_per_m)
+        self.d_pad = float(fr.pad_damping_Ns_per_m)
+        PtP = self.pad_rows.T @ self.pad_rows
+        self.K_pad = self.k_pad * PtP
+        self.D_pad = self.d_pad * PtP
+        self.M = np.asarray(mass_matrix(fr), dtype=float)
+        self.mass_diag = np.diag(self.M).copy()
+
+        q0 = np.zeros(12) if q0 is None else np.asarray(q0, dtype=float).reshape(12)
+        qd0 = np.zeros(12) if qd0 is None else np.asarray(qd0, dtype=float).reshape(12)
+        if phi0 is None:
+            phi0 = mc.steady_flux(self.core, q0.reshape(4, 3), drive.v(0.0), drive.u(0.0))
+        phi0 = np.asarray(phi0, dtype=float).reshape(4)
+
+        if damping_b is None:
+            # frame mode with the magnets attracted: lateral magnetic stiffness at nominal flux
+            phi_nom = mc.steady_flux(self.core_nofriction, np.zeros((4, 3)), 0.0, drive.u_on_V)
+            K_mag = mc.magnetic_lateral_stiffness(self.core_nofriction, phi_nom, 0.0)
+            damping_b, self.frame_mode_hz = frame_damping_coefficient(params, K_extra=K_mag)
+        else:
+            self.frame_mode_hz = float("nan")
+        self.b = float(damping_b)
+        self.K_total = self.K_f + self.K_pad
+        self.D_total = self.b * self.K_f + self.D_pad
+
+        self.n_eval = 0
+        self._cache_key = None
+        self._cache_Q = None
+        self._build(q0, qd0, phi0)
+
+    # ------------------------------------------------------------------ assembly
+    def _build(self, q0, qd0, phi0):
+        opt = self.options
+        self.SC = exu.SystemContainer()
+        mbs = self.mbs = self.SC.AddSystem()
+        fr = self.params.frame
+        from geometry.layout import corner_nominal_positions
+
+        P = np.asarray(corner_nominal_positions(fr), dtype=float)
+        self.corner_nominal = P
+        self.body_nodes, self.bodies = [], []
+        for k in range(4):
+            nd = mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[P[k, 0], P[k, 1], 0.0],
+                                             initialCoordinates=list(q0[3 * k:3 * k + 3]),
+                                             initialVelocities=list(qd0[3 * k:3 * k + 3])))
+            b = mbs.AddObject(ObjectRigidBody2D(nodeNumber=nd, mass=float(fr.magnet_mass_kg),
+                                                inertia=float(fr.magnet_yaw_inertia_kgm2)))
+            self.body_nodes.append(nd)
+            self.bodies.append(b)
+        self.flux_node = mbs.AddNode(NodeGenericODE1(referenceCoordinates=[0.0] * 4,
+                                                     initialCoordinates=list(phi0),
+                                                     numberOfODE1Coordinates=4))
+        if opt.frame == "condensed":
+            K, D = self.K_total, self.D_total
+        else:
+            K, D = self.K_pad * 0.0, self.D_pad * 0.0
+            self._build_beams(P)
+        fvec = np.zeros(12) if opt.external_Q is None else np.asarray(opt.external_Q, float).reshape(12)
+        self.ode2_object = mbs.AddObject(ObjectGenericODE2(
+            nodeNumbers=self.body_nodes, massMatrix=np.zeros((12, 12)),
+            stiffnessMatrix=K, dampingMatrix=D, forceVector=list(fvec),
+            forceUserFunction=self._ode2_force))
+        self.ode1_object = mbs.AddObject(ObjectGenericODE1(nodeNumbers=[self.flux_node],
+                                                           rhsUserFunction=self._ode1_rhs))
+        mbs.Assemble()
+        sd = mbs.systemData
+        self.idx2 = np.concatenate([np.arange(mbs.GetNodeODE2Index(n), mbs.GetNodeODE2Index(n) + 3)
+                                    for n in self.body_nodes])
+        i1 = mbs.GetNodeODE1Index(self.flux_node)
+        self.idx1 = np.arange(i1, i1 + 4)
+        self.n_ode2 = len(sd.GetODE2Coordinates())
+        self.n_ode1 = len(sd.GetODE1Coordinates())
+        self._contiguous = bool(np.array_equal(self.idx2, np.arange(12)) and self.n_ode1 == 4)
+
+    def _build_beams(self, P):
+        """Beams as ObjectBeamGeometricallyExact2D, joined rigidly to the magnets (MODEL §2 cross-check)."""
+        mbs, fr, opt = self.mbs, self.params.frame, self.options
+        a, ea = fr.track_rod_attach_xi_m, fr.track_rod_attach_eta_m
+        bx, eb = fr.conn_beam_attach_xi_m, fr.conn_beam_attach_eta_m
+        # body coordinates of the attachment points; inward = toward y = 0
+        inward = np.array([-1.0, 1.0, 1.0, -1.0])   # left magnets 1, 4 lie at +y
+        front = np.array([1.0, 1.0, -1.0, -1.0])
+        tr = [(front[k] * a, inward[k] * ea) for k in range(4)]
+        cb = [(-front[k] * bx, inward[k] * eb) for k in range(4)]
+        self.pad_nodes = []
+        self.beam_objects = []
+        b = self.b
+
+        def beam(k1, k2, att, section, pad=False):
+            p1 = P[k1] + np.array(att[k1])
+            p2 = P[k2] + np.array(att[k2])
+            L = float(np.linalg.norm(p2 - p1))
+            ang = math.atan2(p2[1] - p1[1], p2[0] - p1[0])
+            n = opt.beam_n_sub
+            nodes = []
+            for i in range(n + 1):
+                pi = p1 + (p2 - p1) * i / n
+                nodes.append(mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[pi[0], pi[1], ang],
+                                                         initialCoordinates=[0, 0, 0])))
+            EI = section.E_Pa * section.I_m4
+            EA = section.E_Pa * section.A_m2
+            GA = section.G_Pa * section.A_m2 * section.shear_factor if section.shear_factor > 0 else 1e3 * EA
+            mpl = max(opt.beam_mass_per_length_kg_m, 0.0)
+            for i in range(n):
+                self.beam_objects.append(mbs.AddObject(ObjectBeamGeometricallyExact2D(
+                    nodeNumbers=[nodes[i], nodes[i + 1]], length=L / n, massPerLength=mpl,
+                    crossSectionInertia=mpl * section.I_m4 / max(section.A_m2, 1e-12),
+                    bendingStiffness=EI, axialStiffness=EA, shearStiffness=GA,
+                    bendingDamping=b * EI, axialDamping=b * EA, shearDamping=b * GA,
+                    includeReferenceRotations=True)))
+            for k, nd in ((k1, nodes[0]), (k2, nodes[-1])):
+                mb = mbs.AddMarker(MarkerBodyRigid(bodyNumber=self.bodies[k],
+                                                   localPosition=[att[k][0], att[k][1], 0.0]))
+                mn = mbs.AddMarker(MarkerNodeRigid(nodeNumber=nd))
+                mbs.AddObject(ObjectJointRevolute2D(markerNumbers=[mb, mn]))
+                c1 = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=self.body_nodes[k], coordinate=2))
+                c2 = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=nd, coordinate=2))
+                mbs.AddObject(ObjectConnectorCoordinate(markerNumbers=[c1, c2]))
+            if pad:
+                mid = nodes[n // 2] if n % 2 == 0 else None
+                if mid is None:
+                    raise ValueError("beam_n_sub must be even (pad at the connecting beam's midpoint)")
+                mx = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mid, coordinate=0))
+                gnode = mbs.AddNode(NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
+                mgc = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=gnode, coordinate=0))
+                mbs.AddObject(ObjectConnectorCoordinateSpringDamper(
+                    markerNumbers=[mgc, mx], stiffness=self.k_pad, damping=self.d_pad))
+                self.pad_nodes.append(mid)
+            return nodes
+
+        beam(0, 1, tr, fr.track_rod)           # front track rod 1–2
+        beam(3, 2, tr, fr.track_rod)           # rear track rod 4–3
+        beam(0, 3, cb, fr.conn_beam, pad=True)  # left connecting beam 1–4
+        beam(1, 2, cb, fr.conn_beam, pad=True)  # right connecting beam 2–3
+
+    # ------------------------------------------------------------ user functions
+    def evaluate(self, t: float, q, qd, phi):
+        """One core evaluation at time t (inputs from the drive)."""
+        self.n_eval += 1
+        return mc.evaluate(self.core, np.asarray(q, float).reshape(4, 3), np.asarray(qd, float).reshape(4, 3),
+                           np.asarray(phi, float).reshape(4), self.drive.v(t), self.drive.u(t))
+
+    def _ode1_rhs(self, mbs, t, itemNumber, x):
+        sd = mbs.systemData
+        q = np.asarray(sd.GetODE2Coordinates(configuration=_CUR))
+        qd = np.asarray(sd.GetODE2Coordinates_t(configuration=_CUR))
+        if not self._contiguous:
+            q, qd = q[self.idx2], qd[self.idx2]
+        phi = np.asarray(x)
+        ev = self.evaluate(t, q, qd, phi)
+        if self.options.use_cache:
+            self._cache_key = (t, q, qd, phi.copy())
+            self._cache_Q = ev.Q.reshape(12)
+        return ev.phidot
+
+    def _ode2_force(self, mbs, t, itemNumber, q, q_t):
+        q = np.asarray(q)
+        qd = np.asarray(q_t)
+        key = self._cache_key
+        if key is not None and key[0] == t and np.array_equal(key[1], q) and np.array_equal(key[2], qd):
+            phi = np.asarray(mbs.systemData.GetODE1Coordinates(configuration=_CUR))
+            if not self._contiguous:
+                phi = phi[self.idx1]
+            if np.array_equal(key[3], phi):
+                return self._cache_Q
+        phi = np.asarray(mbs.systemData.GetODE1Coordinates(configuration=_CUR))
+        if not self._contiguous:
+            phi = phi[self.idx1]
+        return self.evaluate(t, q, qd, phi).Q.reshape(12)
+
+    # ------------------------------------------------------------------ state
+    def get_state(self, configuration=_CUR):
+        sd = self.mbs.systemData
+        q = np.asarray(sd.GetODE2Coordinates(configuration=configuration))[self.idx2]
+        qd = np.asarray(sd.GetODE2Coordinates_t(configuration=configuration))[self.idx2]
+        phi = np.asarray(sd.GetODE1Coordinates(configuration=configuration))[self.idx1]
+        return q.copy(), qd.copy(), phi.copy()
+
+    def set_initial_state(self, q, qd, phi):
+        """Set the initial configuration (condensed frame only: full state is (q, q̇, φ))."""
+        if not self._contiguous:
+            raise NotImplementedError("set_initial_state: condensed frame only")
+        sd = self.mbs.systemData
+        Ini = exu.ConfigurationType.Initial
+        sd.SetODE2Coordinates(list(np.asarray(q, float).reshape(12)), configuration=Ini)
+        sd.SetODE2Coordinates_t(list(np.asarray(qd, float).reshape(12)), configuration=Ini)
+        sd.SetODE1Coordinates(list(np.asarray(phi, float).reshape(4)), configuration=Ini)
+
+    def pad_forces(self, q, qd):
+        """F_pad (…,2): pad force on the frame in +x, left/right = −(k_pad·pad_rows q + d_pad·pad_rows q̇).
+
+        Positive while braking (friction pushes the magnets rearward); this is
+        the brake force F_Bx,j transmitted to the bogie (thesis Fig. 3a).
+        """
+        q = np.asarray(q, float)
+        qd = np.asarray(qd, float)
+        return -(self.k_pad * q @ self.pad_rows.T + self.d_pad * qd @ self.pad_rows.T)
+
+    def energies(self, q, qd):
+        """Kinetic ½q̇ᵀMq̇ and elastic ½qᵀ(K_f + K_pad)q energy (…)."""
+        q = np.asarray(q, float)
+        qd = np.asarray(qd, float)
+        T = 0.5 * np.einsum("...i,i,...i->...", qd, self.mass_diag, qd)
+        V = 0.5 * np.einsum("...i,ij,...j->...", q, self.K_total, q)
+        P_d = np.einsum("...i,ij,...j->...", qd, self.D_total, qd)
+        return T, V, P_d
+
+
+def build_model(params, drive: Drive, **kw) -> MbsModel:
+    """Assemble the Exudyn model of the full frame (see MbsModel)."""
+    opts = {k: kw.pop(k) for k in list(kw) if k in {f.name for f in dataclasses.fields(ModelOptions)}}
+    return MbsModel(params, drive, options=ModelOptions(**opts), **kw)

@@ -1,0 +1,330 @@
+"""Results directory of `mtb-mbs run` (docs/architecture.md): timeseries.npz/.csv,
+params.json, summary.json and PNG plots. Every file is written atomically
+(temporary file in the same directory, then ``os.replace``).
+"""
+from __future__ import annotations
+
+import io
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from mtb_mbs.params import params_hash, params_to_dict
+
+NPZ_KEYS = ("t", "v_v", "q", "qd", "phi", "i_branch", "F_N", "F_R", "v_rel", "gap", "F_pad", "F_brake",
+            "P_mech", "E_mech")
+
+
+# ---------------------------------------------------------------- atomic writes
+def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
+    """Write `data` to `path` via a temporary file in the same directory and os.replace."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    return path
+
+
+def atomic_write_text(path, text: str) -> Path:
+    return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def write_json(path, obj) -> Path:
+    return atomic_write_text(path, json.dumps(_jsonable(obj), indent=2, sort_keys=False) + "\n")
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if np.isfinite(v) else None
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+# ---------------------------------------------------------------- timeseries
+def write_npz(path, rows: dict) -> Path:
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **{k: np.asarray(v) for k, v in rows.items()})
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def csv_columns(rows: dict) -> tuple[list[str], np.ndarray]:
+    """Flatten the timeseries: one column per scalar, e.g. q_2_psi, F_R_1_3_x (1-based corner/element)."""
+    names, cols = [], []
+    comp = {"q": ("x", "y", "psi"), "qd": ("x", "y", "psi")}
+    for key in NPZ_KEYS:
+        a = np.asarray(rows[key])
+        nt = a.shape[0]
+        if a.ndim == 1:
+            names.append(key)
+            cols.append(a)
+            continue
+        flat = a.reshape(nt, -1)
+        for j, idx in enumerate(np.ndindex(*a.shape[1:])):
+            parts = []
+            for d, ii in enumerate(idx):
+                last = d == len(idx) - 1
+                if last and key in comp:
+                    parts.append(comp[key][ii])
+                elif last and key in ("F_R", "v_rel"):
+                    parts.append("xy"[ii])
+                elif key == "F_pad":
+                    parts.append(("left", "right")[ii])
+                elif key == "i_branch":
+                    parts.append(("14", "23")[ii])
+                else:
+                    parts.append(str(ii + 1))
+            names.append("_".join([key] + parts))
+            cols.append(flat[:, j])
+    return names, np.column_stack(cols)
+
+
+def write_csv(path, rows: dict) -> Path:
+    names, data = csv_columns(rows)
+    buf = io.StringIO()
+    np.savetxt(buf, data, delimiter=",", header=",".join(names), comments="", fmt="%.9g")
+    return atomic_write_text(path, buf.getvalue())
+
+
+# ---------------------------------------------------------------- summary
+def moving_mean(x, n: int):
+    """Centred moving average over n samples (edges: shrinking window)."""
+    x = np.asarray(x, float)
+    n = max(1, int(n))
+    c = np.concatenate([[0.0], np.cumsum(x)])
+    i = np.arange(len(x))
+    lo = np.clip(i - n // 2, 0, len(x))
+    hi = np.clip(i + n - n // 2, 0, len(x))
+    return (c[hi] - c[lo]) / np.maximum(hi - lo, 1)
+
+
+def moving_max(x, n: int):
+    from scipy.ndimage import maximum_filter1d
+
+    return maximum_filter1d(np.asarray(x, float), size=max(1, int(n)), mode="nearest")
+
+
+def envelope(t, x, window_s: float = 0.2):
+    """(mean, amplitude envelope) of a signal: moving mean and moving max of |x − mean|."""
+    t = np.asarray(t)
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    n = max(1, int(round(window_s / dt)))
+    m = moving_mean(x, n)
+    return m, moving_max(np.abs(np.asarray(x) - m), n)
+
+
+def dominant_frequency(t, x, f_lo: float = 2.0, f_hi: float = 200.0) -> float:
+    """Frequency (Hz) of the largest spectral peak of the detrended signal in [f_lo, f_hi]."""
+    t = np.asarray(t, float)
+    if len(t) < 16:
+        return float("nan")
+    dt = float(np.median(np.diff(t)))
+    x = np.asarray(x, float)
+    m, _ = envelope(t, x, 0.2)
+    y = (x - m) * np.hanning(len(x))
+    Y = np.abs(np.fft.rfft(y))
+    f = np.fft.rfftfreq(len(y), dt)
+    sel = (f >= f_lo) & (f <= min(f_hi, 0.5 / dt))
+    if not sel.any() or Y[sel].max() <= 0:
+        return float("nan")
+    return float(f[sel][np.argmax(Y[sel])])
+
+
+def summarize(res, rows: dict) -> dict:
+    """summary.json content (scenario, hash, timing, oscillation measures, energy)."""
+    from mtb_mbs.scenario import scenario_to_dict
+
+    sc = res.scenario
+    t = rows["t"]
+    v = rows["v_v"]
+    Fb = rows["F_brake"]
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    mean_F, env_F = envelope(t, Fb, 0.2)
+    psi = rows["q"][:, :, 2]
+    amp_psi = 0.0
+    for k in range(4):
+        _, e = envelope(t, psi[:, k], 0.2)
+        amp_psi = max(amp_psi, float(e.max()))
+    eps = float(res.model.core.eps_v_m_per_s)
+    speed = np.linalg.norm(rows["v_rel"], axis=-1)
+    stick = float(np.mean(speed < 2 * eps))
+    # vibration onset: the envelope grows past 10x its initial level and 0.5 % of the mean force
+    onset_v = decay_v = None
+    grows = False
+    if len(t) > 10:
+        n0 = max(1, int(round(0.3 / max(dt, 1e-12))))
+        base = float(np.median(env_F[: min(n0, len(env_F))]))
+        thresh = max(10.0 * base, 5e-3 * max(abs(float(np.mean(Fb))), 1.0))
+        above = np.nonzero(env_F > thresh)[0]
+        if above.size:
+            grows = True
+            i_on = int(above[0])
+            onset_v = float(v[i_on])
+            on = v > 0.05 * float(v.max()) if float(v.max()) > 0 else np.ones_like(v, bool)
+            if sc.manoeuvre.current_shutdown_s is not None:
+                on &= t < sc.manoeuvre.current_shutdown_s
+            idx = np.nonzero(on)[0]
+            if idx.size:
+                i_pk = int(idx[np.argmax(env_F[idx])])
+                after = env_F[i_pk:idx[-1] + 1]
+                if i_pk > i_on and after.size and after.min() < 0.5 * env_F[i_pk]:
+                    decay_v = float(v[i_pk])
+    osc = env_F > (0.5 * env_F.max() if env_F.max() > 0 else np.inf)
+    f_dom = dominant_frequency(t[osc.nonzero()[0][0]:] if osc.any() else t,
+                               Fb[osc.nonzero()[0][0]:] if osc.any() else Fb)
+    s = {
+        "scenario": scenario_to_dict(sc),
+        "params_hash": params_hash(sc.params),
+        "n_elements": int(res.model.n_e),
+        "duration_s": float(t[-1] - t[0]),
+        "wall_solve_s": float(res.wall_solve_s),
+        "wall_total_s": float(res.wall_total_s),
+        "real_time_factor": float(res.real_time_factor),
+        "solver_steps": int(res.n_steps),
+        "rhs_evaluations": int(res.n_eval),
+        "frame_mode_hz": float(res.model.frame_mode_hz),
+        "dominant_frequency_hz": f_dom,
+        "brake_force_mean_N": float(np.mean(Fb)),
+        "brake_force_peak_to_peak_N": float(np.max(Fb) - np.min(Fb)),
+        "brake_force_max_oscillation_amplitude_N": float(env_F.max()),
+        "max_corner_yaw_amplitude_rad": amp_psi,
+        "stick_share": stick,
+        "vibrations_grow": grows,
+        "vibration_onset_velocity_kmh": None if onset_v is None else onset_v * 3.6,
+        "vibration_decay_velocity_kmh": None if decay_v is None else decay_v * 3.6,
+        "energy_input_J": float(rows["E_mech"][-1]),
+        "attraction_total_mean_N": float(np.mean(rows["F_N"].sum(axis=(1, 2)))),
+    }
+    return s
+
+
+# ---------------------------------------------------------------- plots
+def write_plots(outdir: Path, rows: dict, summary: dict) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = []
+    t = rows["t"]
+
+    def save(fig, name):
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=110)
+        plt.close(fig)
+        out.append(atomic_write_bytes(outdir / name, buf.getvalue()))
+
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    ax.plot(t, rows["v_v"] * 3.6, "k")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("v_v [km/h]")
+    ax.grid(True)
+    fig.tight_layout()
+    save(fig, "velocity.png")
+
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    cols = ("darkgreen", "limegreen")
+    for j, lab in enumerate(("left", "right")):
+        F = rows["F_pad"][:, j]
+        m, e = envelope(t, F, 0.2)
+        a1.plot(t, F / 1e3, color=cols[j], lw=0.6, label=f"F_Bx {lab}")
+        a2.plot(t, (F - m) / 1e3, color=cols[j], lw=0.5)
+        a2.plot(t, e / 1e3, "--", color=cols[j], lw=1.0)
+        a2.plot(t, -e / 1e3, "--", color=cols[j], lw=1.0)
+    a1b = a1.twinx()
+    a1b.plot(t, rows["i_branch"].sum(axis=1), "r", lw=1.0, label="i_el")
+    a1b.set_ylabel("i_el [A]", color="r")
+    a1.plot(t, rows["v_v"] * 3.6 * (np.max(np.abs(rows["F_pad"])) / 1e3 / max(rows["v_v"].max() * 3.6, 1e-9)),
+            "k", lw=0.8, label="v_v (scaled)")
+    a1.set_ylabel("F_Bx [kN]")
+    a1.legend(loc="upper left", fontsize=8)
+    a2.set_ylabel("F_Bx − mean [kN]")
+    a2.set_xlabel("t [s]")
+    a1.grid(True)
+    a2.grid(True)
+    fig.tight_layout()
+    save(fig, "brake_forces.png")
+
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    a1.plot(t, rows["i_branch"][:, 0], label="i_14")
+    a1.plot(t, rows["i_branch"][:, 1], "--", label="i_23")
+    a1.set_ylabel("i [A]")
+    a1.legend()
+    for k in range(4):
+        a2.plot(t, rows["phi"][:, k] * 1e3, label=f"φ_{k + 1}")
+    a2.set_ylabel("φ [mWb]")
+    a2.set_xlabel("t [s]")
+    a2.legend(fontsize=8)
+    a1.grid(True)
+    a2.grid(True)
+    fig.tight_layout()
+    save(fig, "currents_fluxes.png")
+
+    fig, ax = plt.subplots(figsize=(8, 4))
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    Fb = rows["F_brake"]
+    m, _ = envelope(t, Fb, 0.2)
+    nfft = int(min(1024, max(16, 2 ** int(np.log2(max(len(t) // 8, 16))))))
+    if len(t) > nfft:
+        ax.specgram(Fb - m, NFFT=nfft, Fs=1.0 / dt, noverlap=nfft // 2, cmap="viridis")
+        ax.set_ylim(0, min(200.0, 0.5 / dt))
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("f [Hz]")
+    ax.set_title(f"brake force spectrogram (dominant {summary.get('dominant_frequency_hz', float('nan')):.1f} Hz)")
+    fig.tight_layout()
+    save(fig, "spectrogram.png")
+
+    FN = rows["F_N"]
+    fig, axs = plt.subplots(2, 2, figsize=(9, 6), sharex=True, sharey=True)
+    for k, ax in enumerate(axs.ravel()[[0, 1, 3, 2]]):
+        for e in range(FN.shape[2]):
+            ax.plot(t, FN[:, k, e] / 1e3, lw=0.6, label=f"e{e + 1}")
+        ax.set_title(f"corner {k + 1}")
+        ax.grid(True)
+    axs[0, 0].legend(fontsize=7)
+    axs[1, 0].set_xlabel("t [s]")
+    axs[1, 1].set_xlabel("t [s]")
+    axs[0, 0].set_ylabel("F_N [kN]")
+    axs[1, 0].set_ylabel("F_N [kN]")
+    fig.tight_layout()
+    save(fig, "normal_forces.png")
+    return out
+
+
+def write_results(outdir: str | Path, res, *, plots: bool = True) -> dict:
+    """Write the whole results directory; returns the summary."""
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    rows = res.rows
+    write_npz(outdir / "timeseries.npz", {k: rows[k] for k in NPZ_KEYS})
+    write_csv(outdir / "timeseries.csv", rows)
+    write_json(outdir / "params.json", params_to_dict(res.scenario.params))
+    summary = summarize(res, rows)
+    write_json(outdir / "summary.json", summary)
+    if plots:
+        write_plots(outdir, rows, summary)
+    return summary

@@ -1,0 +1,207 @@
+"""Scenario files (TOML) for `mtb-mbs run`.
+
+    name = "reference_braking"          # optional, default: file stem
+    description = "..."
+    [params]                            # overrides of the reference set, key by key
+    friction.characteristic = "dry"
+    [manoeuvre]
+    initial_velocity_kmh = 100.0
+    final_velocity_kmh = 0.0
+    deceleration_m_s2 = 1.5             # > 0 brakes (v decreases), 0 = constant velocity
+    duration_s = 20.0
+    current_shutdown_s = 18.6           # optional: supply switched off (u_B = 0)
+    voltage_step_s = 0.0                # optional: activation, u_B steps 0 -> u_B at this time
+    initial_state = "steady"            # "steady" (quasi-steady x0, steady flux) or "rest"
+    perturbation_yaw_rad = 1e-5         # initial yaw disturbance (+,-,+,-) on the corners
+    [solver]
+    method = "DOPRI5"
+    rtol = 1e-6
+    atol = 1e-8
+    max_step_s = 1e-3
+    min_step_s = 1e-9
+    output_rate_hz = 1000.0
+    [model]
+    frame = "condensed"                 # or "beams" (Exudyn beam elements, implicit solver)
+    kinematics = "exact"
+
+Any unknown key, wrong type or out-of-range value raises
+``mtb_mbs.params.ParameterError`` naming the file and the key.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from mtb_mbs.params import BrakeParams, ParameterError, load_params, read_toml
+
+KMH = 1.0 / 3.6
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+DEFAULT_SCENARIO = "reference_braking"
+METHODS = ("DOPRI5", "RK44", "RK67", "ODE23", "DVERK6", "ExplicitEuler", "ExplicitMidpoint", "RK33",
+           "GeneralizedAlpha", "TrapezoidalIndex2")
+EXPLICIT = ("DOPRI5", "RK44", "RK67", "ODE23", "DVERK6", "ExplicitEuler", "ExplicitMidpoint", "RK33")
+TOP_KEYS = ("name", "description", "params", "manoeuvre", "solver", "model")
+
+
+@dataclass(frozen=True)
+class Manoeuvre:
+    initial_velocity_kmh: float = 100.0
+    final_velocity_kmh: float = 0.0
+    deceleration_m_s2: float = 0.0
+    duration_s: float = 1.0
+    current_shutdown_s: float | None = None
+    voltage_step_s: float | None = None
+    initial_state: str = "steady"
+    perturbation_yaw_rad: float = 1e-5
+
+    @property
+    def v0_m_s(self) -> float:
+        return self.initial_velocity_kmh * KMH
+
+    @property
+    def v_end_m_s(self) -> float:
+        return self.final_velocity_kmh * KMH
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    method: str = "DOPRI5"
+    rtol: float = 1e-6
+    atol: float = 1e-8
+    max_step_s: float = 1e-3
+    min_step_s: float = 1e-9
+    output_rate_hz: float = 1000.0
+
+
+@dataclass(frozen=True)
+class ModelChoice:
+    frame: str = "condensed"
+    kinematics: str = "exact"
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    path: str
+    description: str
+    params: BrakeParams
+    params_overrides: dict
+    manoeuvre: Manoeuvre
+    solver: SolverOptions
+    model: ModelChoice = field(default_factory=ModelChoice)
+
+
+# (type, lo, hi, lo_inclusive, hi_inclusive) or a tuple of allowed strings
+_RULES: dict[str, dict[str, Any]] = {
+    "manoeuvre": {
+        "initial_velocity_kmh": (float, 0.0, 400.0, True, True),
+        "final_velocity_kmh": (float, 0.0, 400.0, True, True),
+        "deceleration_m_s2": (float, 0.0, 20.0, True, True),
+        "duration_s": (float, 0.0, 3600.0, False, True),
+        "current_shutdown_s": (float, 0.0, 3600.0, True, True),
+        "voltage_step_s": (float, 0.0, 3600.0, True, True),
+        "initial_state": ("steady", "rest"),
+        "perturbation_yaw_rad": (float, -0.01, 0.01, True, True),
+    },
+    "solver": {
+        "method": METHODS,
+        "rtol": (float, 0.0, 0.1, False, True),
+        "atol": (float, 0.0, 1.0, False, True),
+        "max_step_s": (float, 0.0, 1.0, False, True),
+        "min_step_s": (float, 0.0, 1e-2, False, True),
+        "output_rate_hz": (float, 1.0, 1e5, True, True),
+    },
+    "model": {
+        "frame": ("condensed", "beams"),
+        "kinematics": ("exact", "linear"),
+    },
+}
+
+
+def _fmt_range(lo, hi, li, hi_inc):
+    return ("[" if li else "(") + f"{lo:g}, {hi:g}" + ("]" if hi_inc else ")")
+
+
+def _check_table(path: str, section: str, table, cls):
+    if not isinstance(table, dict):
+        raise ParameterError(f"{path}: [{section}] must be a table, got {type(table).__name__}")
+    rules = _RULES[section]
+    out = {}
+    for key, value in table.items():
+        if key not in rules:
+            raise ParameterError(f"{path}: [{section}] unknown key '{key}'; allowed: {', '.join(rules)}")
+        rule = rules[key]
+        where = f"{path}: {section}.{key} = {value!r}"
+        if isinstance(rule[0], str):
+            if not isinstance(value, str) or value not in rule:
+                raise ParameterError(f"{where}: must be one of {', '.join(rule)}")
+            out[key] = value
+            continue
+        _, lo, hi, li, hinc = rule
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(f"{where}: must be a number in {_fmt_range(lo, hi, li, hinc)}")
+        v = float(value)
+        ok = math.isfinite(v) and (v >= lo if li else v > lo) and (v <= hi if hinc else v < hi)
+        if not ok:
+            raise ParameterError(f"{where}: must be in {_fmt_range(lo, hi, li, hinc)}")
+        out[key] = v
+    return cls(**out)
+
+
+def resolve_path(scenario: str | Path | None) -> Path:
+    """A scenario name (file in scenarios/) or a path; None: the reference braking."""
+    if scenario is None:
+        scenario = DEFAULT_SCENARIO
+    p = Path(scenario)
+    if p.is_file():
+        return p
+    for cand in (SCENARIO_DIR / f"{scenario}.toml", SCENARIO_DIR / str(scenario)):
+        if cand.is_file():
+            return cand
+    names = sorted(f.stem for f in SCENARIO_DIR.glob("*.toml"))
+    raise ParameterError(f"{scenario}: no such scenario file or name; known names: {', '.join(names)}")
+
+
+def load_scenario(scenario: str | Path | None = None) -> Scenario:
+    """Read and validate a scenario (see module docstring)."""
+    path = resolve_path(scenario)
+    ps = str(path)
+    table = read_toml(path)
+    for key in table:
+        if key not in TOP_KEYS:
+            raise ParameterError(f"{ps}: unknown top-level key '{key}'; allowed: {', '.join(TOP_KEYS)}")
+    name = table.get("name", path.stem)
+    desc = table.get("description", "")
+    for key, val in (("name", name), ("description", desc)):
+        if not isinstance(val, str):
+            raise ParameterError(f"{ps}: {key} = {val!r}: must be a string")
+    overrides = table.get("params", {})
+    if not isinstance(overrides, dict):
+        raise ParameterError(f"{ps}: [params] must be a table, got {type(overrides).__name__}")
+    params = load_params(path, section="params")
+    man = _check_table(ps, "manoeuvre", table.get("manoeuvre", {}), Manoeuvre)
+    sol = _check_table(ps, "solver", table.get("solver", {}), SolverOptions)
+    mod = _check_table(ps, "model", table.get("model", {}), ModelChoice)
+    if sol.min_step_s >= sol.max_step_s:
+        raise ParameterError(f"{ps}: solver.min_step_s = {sol.min_step_s:g}: must be < solver.max_step_s "
+                             f"= {sol.max_step_s:g}")
+    if man.deceleration_m_s2 > 0 and man.final_velocity_kmh > man.initial_velocity_kmh:
+        raise ParameterError(f"{ps}: manoeuvre.final_velocity_kmh = {man.final_velocity_kmh:g}: must be <= "
+                             f"initial_velocity_kmh = {man.initial_velocity_kmh:g} when braking")
+    if mod.frame == "beams" and sol.method in EXPLICIT:
+        raise ParameterError(f"{ps}: model.frame = 'beams' needs an implicit solver.method "
+                             f"(GeneralizedAlpha, TrapezoidalIndex2), got '{sol.method}'")
+    return Scenario(name=name, path=ps, description=desc, params=params, params_overrides=overrides,
+                    manoeuvre=man, solver=sol, model=mod)
+
+
+def scenario_to_dict(sc: Scenario) -> dict:
+    """Plain dict of the scenario (for summary.json)."""
+    def d(obj):
+        return {f.name: getattr(obj, f.name) for f in fields(obj)}
+
+    return {"name": sc.name, "path": sc.path, "description": sc.description,
+            "params_overrides": sc.params_overrides, "manoeuvre": d(sc.manoeuvre),
+            "solver": d(sc.solver), "model": d(sc.model)}

@@ -1,0 +1,247 @@
+"""Run a scenario with the Exudyn model (MODEL §5) and post-process every output row.
+
+The solver's accepted steps are recorded by a post-step user function (and
+checked for NaN/inf, blow-up and step-size collapse: ``SimulationDiverged``
+names the simulated time and the worst state). The states are interpolated
+by cubic splines onto the uniform output grid (the maximum step never exceeds
+the output interval) and every output row is evaluated once more with
+``mtb_mbs.model_core.evaluate`` for the element quantities.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import exudyn as exu
+from scipy.interpolate import CubicSpline
+
+from mtb_mbs import model_core as mc
+from mtb_mbs.exudyn_model import Drive, MbsModel, build_model
+from mtb_mbs.scenario import EXPLICIT, Scenario, load_scenario
+
+_CUR = exu.ConfigurationType.Current
+CORNER_NAMES = ("1", "2", "3", "4")
+COORD_NAMES = ("x", "y", "psi")
+
+
+class SimulationDiverged(RuntimeError):
+    """The time integration diverged (NaN/inf, blow-up or step-size collapse)."""
+
+    def __init__(self, t: float, state_name: str, value: float, reason: str):
+        self.t, self.state_name, self.value, self.reason = t, state_name, value, reason
+        super().__init__(f"simulation diverged at t = {t:.6g} s ({reason}): worst state {state_name} = {value:.6g}")
+
+
+def state_names() -> list[str]:
+    n = [f"q[{k}].{c}" for k in CORNER_NAMES for c in COORD_NAMES]
+    n += [f"qd[{k}].{c}" for k in CORNER_NAMES for c in COORD_NAMES]
+    n += [f"phi[{k}]" for k in CORNER_NAMES]
+    return n
+
+
+def drive_from_scenario(sc: Scenario) -> Drive:
+    m = sc.manoeuvre
+    u = float(sc.params.supply.u_B_V)
+    t_on = m.voltage_step_s if m.voltage_step_s is not None else 0.0
+    t_off = m.current_shutdown_s if m.current_shutdown_s is not None else math.inf
+    v_end = m.v_end_m_s if m.deceleration_m_s2 > 0 else m.v0_m_s
+    return Drive(v0_m_s=m.v0_m_s, accel_m_s2=-m.deceleration_m_s2, v_end_m_s=v_end, u_on_V=u,
+                 t_on_s=t_on, t_off_s=t_off, u_before_V=0.0)
+
+
+def initial_state(model: MbsModel, sc: Scenario):
+    """x0: quasi-steady state at the initial velocity with steady flux, or rest (zero flux) for activation."""
+    m = sc.manoeuvre
+    dr = model.drive
+    if m.initial_state == "rest":
+        x = np.zeros(28)
+        if dr.u(0.0) > 0:
+            x[24:] = mc.steady_flux(model.core, np.zeros((4, 3)), dr.v(0.0), dr.u(0.0))
+    else:
+        from mtb_mbs.linearize import quasi_steady_state
+
+        u0 = dr.u(0.0)
+        x = quasi_steady_state(model, dr.v(0.0), u0) if u0 > 0 else np.zeros(28)
+    x = x.copy()
+    x[2:12:3] += m.perturbation_yaw_rad * np.array([1.0, -1.0, 1.0, -1.0])
+    return x
+
+
+@dataclass
+class SimulationResult:
+    scenario: Scenario
+    model: MbsModel
+    t: np.ndarray
+    q: np.ndarray          # (nt, 12)
+    qd: np.ndarray
+    phi: np.ndarray        # (nt, 4)
+    wall_solve_s: float
+    wall_total_s: float
+    n_steps: int
+    n_eval: int
+    rows: dict = field(default_factory=dict)   # timeseries (architecture.md keys)
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall-clock second of the time integration."""
+        return float(self.t[-1] - self.t[0]) / max(self.wall_solve_s, 1e-12)
+
+
+def _settings(sc: Scenario, t0: float, t1: float) -> exu.SimulationSettings:
+    s = sc.solver
+    ss = exu.SimulationSettings()
+    ss.solution.file.write = False
+    ti = ss.timeIntegration
+    ti.verboseMode = 0
+    ti.startTime = t0
+    ti.endTime = t1
+    h_max = min(s.max_step_s, 1.0 / s.output_rate_hz)
+    ti.numberOfSteps = max(1, int(math.ceil((t1 - t0) / h_max - 1e-9)))
+    ti.automaticStepSize = True
+    ti.absoluteTolerance = s.atol
+    ti.relativeTolerance = s.rtol
+    ti.minimumStepSize = s.min_step_s
+    ti.initialStepSize = min(1e-4, h_max)
+    if s.method not in EXPLICIT:
+        ti.newton.useModifiedNewton = True
+        ti.generalizedAlpha.spectralRadius = 0.9
+        ti.computeLoadsJacobian = 2
+    return ss
+
+
+def run(scenario: Scenario | str | None = None, *, progress: bool = True, model: MbsModel | None = None,
+        x0=None, postprocess: bool = True) -> SimulationResult:
+    """Simulate a scenario; returns states on the output grid and (postprocess) all timeseries."""
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    wall0 = time.perf_counter()
+    drive = drive_from_scenario(sc)
+    if model is None:
+        model = build_model(sc.params, drive, frame=sc.model.frame, kinematics=sc.model.kinematics)
+    else:
+        model.drive = drive
+    if sc.model.frame == "condensed":
+        x0 = initial_state(model, sc) if x0 is None else np.asarray(x0, float)
+        model.set_initial_state(x0[:12], x0[12:24], x0[24:])
+    T = sc.manoeuvre.duration_s
+    ss = _settings(sc, 0.0, T)
+    names = state_names()
+
+    # scales for the blow-up check (a physically impossible state = diverged)
+    phi_ref = max(float(np.abs(mc.steady_flux(model.core, np.zeros((4, 3)), 0.0, drive.u_on_V)).max()), 1e-6)
+    lim = np.concatenate([np.full(12, 0.2), np.full(12, 1e3), np.full(4, 20 * phi_ref)])
+    rec_t: list[float] = []
+    rec_x: list[np.ndarray] = []
+    st = {"small": 0, "err": None}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=T, unit="s sim", desc=sc.name, leave=True,
+                   bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]")
+    last_bar = [0.0]
+    h_min = sc.solver.min_step_s
+
+    def post_step(mbs, t):
+        sd = mbs.systemData
+        q = np.asarray(sd.GetODE2Coordinates(configuration=_CUR))[model.idx2]
+        qd = np.asarray(sd.GetODE2Coordinates_t(configuration=_CUR))[model.idx2]
+        phi = np.asarray(sd.GetODE1Coordinates(configuration=_CUR))[model.idx1]
+        x = np.concatenate([q, qd, phi])
+        if not np.all(np.isfinite(x)) or np.any(np.abs(x) > lim):
+            bad = ~np.isfinite(x)
+            j = int(np.argmax(bad)) if bad.any() else int(np.argmax(np.abs(x) / lim))
+            st["err"] = SimulationDiverged(t, names[j], float(x[j]),
+                                           "NaN/inf state" if bad.any() else "state beyond physical bounds")
+            return False
+        if rec_t and t - rec_t[-1] < 10 * h_min:
+            st["small"] += 1
+            if st["small"] > 1000:
+                dx = np.abs(x - rec_x[-1]) / lim
+                j = int(np.argmax(dx))
+                st["err"] = SimulationDiverged(t, names[j], float(x[j]), f"step size collapsed below {10*h_min:g} s")
+                return False
+        else:
+            st["small"] = 0
+        if rec_t and t <= rec_t[-1]:
+            return True
+        rec_t.append(t)
+        rec_x.append(x)
+        if bar is not None and t - last_bar[0] >= 0.02 * T:
+            bar.update(t - last_bar[0])
+            last_bar[0] = t
+        return True
+
+    # initial row
+    q0, qd0, phi0 = model.get_state(exu.ConfigurationType.Initial)
+    rec_t.append(0.0)
+    rec_x.append(np.concatenate([q0, qd0, phi0]))
+    model.mbs.SetPostStepUserFunction(post_step)
+    solver = getattr(exu.DynamicSolverType, sc.solver.method)
+    model.n_eval = 0
+    w0 = time.perf_counter()
+    try:
+        ok = model.mbs.SolveDynamic(ss, solverType=solver)
+    except Exception as exc:  # Exudyn raises on solver failure
+        if st["err"] is not None:
+            raise st["err"] from None
+        x = rec_x[-1]
+        j = int(np.argmax(np.abs(x) / lim))
+        raise SimulationDiverged(rec_t[-1], names[j], float(x[j]), f"solver failed: {exc}") from None
+    finally:
+        wall_solve = time.perf_counter() - w0
+        if bar is not None:
+            bar.update(max(0.0, (rec_t[-1] if rec_t else 0.0) - last_bar[0]))
+            bar.close()
+        model.mbs.SetPostStepUserFunction(0)
+    if st["err"] is not None:
+        raise st["err"]
+    if rec_t[-1] < T * (1 - 1e-9) - 1e-9:
+        x = rec_x[-1]
+        j = int(np.argmax(np.abs(x) / lim))
+        raise SimulationDiverged(rec_t[-1], names[j], float(x[j]), f"solver stopped early (success={ok})")
+    tr = np.asarray(rec_t)
+    xr = np.asarray(rec_x)
+    n_out = int(math.floor(T * sc.solver.output_rate_hz + 1e-9)) + 1
+    t_out = np.linspace(0.0, (n_out - 1) / sc.solver.output_rate_hz, n_out)
+    t_out = t_out[t_out <= tr[-1] + 1e-12]
+    if len(tr) >= 4:
+        X = CubicSpline(tr, xr, axis=0)(t_out)
+    else:
+        X = np.stack([np.interp(t_out, tr, xr[:, j]) for j in range(xr.shape[1])], axis=1)
+    res = SimulationResult(scenario=sc, model=model, t=t_out, q=X[:, :12], qd=X[:, 12:24], phi=X[:, 24:],
+                           wall_solve_s=wall_solve, wall_total_s=0.0, n_steps=len(tr) - 1, n_eval=model.n_eval)
+    if postprocess:
+        res.rows = timeseries(model, res.t, res.q, res.qd, res.phi)
+    res.wall_total_s = time.perf_counter() - wall0
+    return res
+
+
+def timeseries(model: MbsModel, t, q, qd, phi) -> dict:
+    """All output rows (docs/architecture.md keys) from the states on the grid."""
+    nt = len(t)
+    n_e = model.n_e
+    F_N = np.empty((nt, 4, n_e))
+    F_R = np.empty((nt, 4, n_e, 2))
+    v_rel = np.empty((nt, 4, n_e, 2))
+    gap = np.empty((nt, 4, n_e))
+    i_br = np.empty((nt, 2))
+    P = np.empty(nt)
+    dr = model.drive
+    for j in range(nt):
+        ev = mc.evaluate(model.core, q[j].reshape(4, 3), qd[j].reshape(4, 3), phi[j], dr.v(t[j]), dr.u(t[j]))
+        F_N[j] = ev.F_N
+        F_R[j] = ev.F_R
+        v_rel[j] = ev.v_r
+        gap[j] = ev.gap
+        i_br[j] = ev.i
+        P[j] = ev.P_contact.sum()
+    F_pad = model.pad_forces(q, qd)
+    E = np.concatenate([[0.0], np.cumsum(0.5 * (P[1:] + P[:-1]) * np.diff(t))]) if nt > 1 else np.zeros(1)
+    return {
+        "t": np.asarray(t, float), "v_v": dr.v_array(t), "u_B": dr.u_array(t),
+        "q": q.reshape(nt, 4, 3), "qd": qd.reshape(nt, 4, 3), "phi": np.asarray(phi),
+        "i_branch": i_br, "F_N": F_N, "F_R": F_R, "v_rel": v_rel, "gap": gap,
+        "F_pad": F_pad, "F_brake": F_pad.sum(axis=1), "P_mech": P, "E_mech": E,
+    }
