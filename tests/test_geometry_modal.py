@@ -1,0 +1,183 @@
+"""In-plane frame modes, symmetry labels, the calibrated 28 Hz mode (MODEL §2, §9)."""
+import dataclasses
+
+import numpy as np
+import pytest
+
+from geometry.frame_fe import frame_stiffness, pad_stiffness, pivot_transform
+from geometry.layout import BeamSection, ElementLayout, FrameLayout, GeometryError, element_layout_arrays
+from geometry.modal import (
+    P_LATERAL,
+    P_LONGITUDINAL,
+    FrameModes,
+    calibration_extra_stiffness,
+    calibration_report,
+    corner_lateral_stiffness,
+    frame_modes,
+    mass_matrix,
+    mode_pivots,
+)
+
+F0 = FrameLayout()
+KX = calibration_extra_stiffness(F0)
+
+
+@pytest.fixture(scope="module")
+def attracted():
+    return frame_modes(F0, KX)
+
+
+def test_mass_matrix():
+    M = mass_matrix(F0)
+    assert np.allclose(np.diag(M), np.tile([180.0, 180.0, 15.5], 4))
+    assert np.count_nonzero(M - np.diag(np.diag(M))) == 0
+
+
+def test_modes_solve_generalized_problem(attracted):
+    fm = attracted
+    fs = frame_stiffness(F0)
+    K = fs.K + pad_stiffness(F0, fs) + KX
+    M = mass_matrix(F0)
+    W, w2 = fm.shapes, (2 * np.pi * fm.freq_hz) ** 2
+    assert np.all(np.diff(fm.freq_hz) >= 0)
+    assert np.allclose(W.T @ M @ W, np.eye(12), atol=1e-9)
+    assert np.allclose(K @ W, M @ W * w2, rtol=0, atol=1e-7 * np.abs(K).max())
+    assert len(fm.labels) == len(fm.description) == 12
+
+
+def test_mirror_operators_commute_with_symmetric_frame():
+    fs = frame_stiffness(F0)
+    K = fs.K + pad_stiffness(F0, fs) + KX
+    for P in (P_LONGITUDINAL, P_LATERAL):
+        assert np.allclose(P @ P, np.eye(12))
+        assert np.allclose(P.T @ K @ P, K, atol=1e-8 * np.abs(K).max())
+    assert np.allclose(P_LONGITUDINAL @ P_LATERAL, P_LATERAL @ P_LONGITUDINAL)
+
+
+def test_labels_match_mode_shapes(attracted):
+    for i, lab in enumerate(attracted.labels):
+        w = attracted.shapes[:, i].reshape(4, 3)
+        assert lab[0] in "SA" and lab[2] in "SA"
+        s_long = 1 if lab[0] == "S" else -1
+        s_lat = 1 if lab[2] == "S" else -1
+        # left/right mirror: corner 2 = ± (x1, −y1, −ψ1); front/rear: corner 4 = ± (−x1, y1, −ψ1)
+        assert np.allclose(w[1], s_long * w[0] * [1, -1, -1], atol=1e-8)
+        assert np.allclose(w[3], s_lat * w[0] * [-1, 1, -1], atol=1e-8)
+    # 12 modes, 3 per symmetry class
+    for cls in ("S-S", "S-A", "A-S", "A-A"):
+        assert attracted.labels.count(cls) == 3
+
+
+def test_free_frame_rigid_modes_and_labels():
+    fm = frame_modes(dataclasses.replace(F0, pad_stiffness_N_per_m=0.0))
+    assert np.all(fm.freq_hz[:3] < 1e-3) and fm.freq_hz[3] > 1.0
+    # x translation S-A, y translation A-S, rotation A-A
+    assert sorted(fm.labels[:3]) == ["A-A", "A-S", "S-A"]
+    assert "rigid-body" in fm.description[0]
+
+
+def test_translation_modes_analytic():
+    """Rigid translations are exact eigenvectors: y on the magnetic springs (Σ k_e ξ_e = 0), and x on
+    the two pads when the pads lie on the corners' x axes (conn_beam_attach_eta_m = 0, no pad moment)."""
+    f = dataclasses.replace(F0, conn_beam_attach_eta_m=0.0)
+    fm = frame_modes(f, KX)
+    m = f.magnet_mass_kg
+    f_y = np.sqrt(1.6e6 / m) / (2 * np.pi)
+    f_x = np.sqrt(2 * f.pad_stiffness_N_per_m / (4 * m)) / (2 * np.pi)
+    for f_ref, d in ((f_y, 1), (f_x, 0)):
+        i = int(np.argmin(np.abs(fm.freq_hz - f_ref)))
+        assert fm.freq_hz[i] == pytest.approx(f_ref, rel=1e-9)
+        w = fm.shapes[:, i].reshape(4, 3)
+        assert np.allclose(w[:, d], w[0, d]) and np.allclose(np.delete(w, d, axis=1), 0, atol=1e-9)
+
+
+def test_rigid_frame_rotation_limit():
+    """Beams 1e4 x stiffer: the lowest A-A mode tends to the rigid rotation on pads and magnets,
+    ω² = (2 k_pad (g/2 − e)² + 4 (k_y X² + Σ k_e ξ_e²)) / (4 (I + m (X² + Y²)))."""
+    stiff = lambda s: dataclasses.replace(s, I_m4=s.I_m4 * 1e4, A_m2=s.A_m2 * 1e4)
+    f = dataclasses.replace(F0, track_rod=stiff(F0.track_rod), conn_beam=stiff(F0.conn_beam))
+    fm = frame_modes(f, KX)
+    i = fm.labels.index("A-A")
+    ea = element_layout_arrays(f, ElementLayout())
+    k_e = 1.6e6 * ea.length_m / ea.length_m.sum()
+    X, Y = f.magnet_pitch_m / 2, f.gauge_m / 2
+    k_rot = 2 * f.pad_stiffness_N_per_m * (Y - f.conn_beam_attach_eta_m) ** 2 + 4 * (1.6e6 * X**2 + np.sum(k_e * ea.xi_m**2))
+    J = 4 * (f.magnet_yaw_inertia_kgm2 + f.magnet_mass_kg * (X**2 + Y**2))
+    assert fm.freq_hz[i] == pytest.approx(np.sqrt(k_rot / J) / (2 * np.pi), rel=1e-3)
+
+
+def test_uniform_stiffness_scaling():
+    """Scaling all stiffness (E, pads, K_extra) by s scales every frequency by √s."""
+    s = 2.3
+    f2 = dataclasses.replace(
+        F0, track_rod=dataclasses.replace(F0.track_rod, E_Pa=F0.track_rod.E_Pa * s),
+        conn_beam=dataclasses.replace(F0.conn_beam, E_Pa=F0.conn_beam.E_Pa * s),
+        pad_stiffness_N_per_m=F0.pad_stiffness_N_per_m * s)
+    assert np.allclose(frame_modes(f2, s * KX).freq_hz, np.sqrt(s) * frame_modes(F0, KX).freq_hz, rtol=1e-8)
+
+
+def test_second_asymmetric_is_the_calibrated_corner_yaw_mode(attracted):
+    """MODEL §9 target: 28 Hz (here ± 0.3 Hz), corners rotating almost rigidly, beams bending."""
+    i = attracted.second_asymmetric()
+    w = attracted.shapes[:, i]
+    assert attracted.freq_hz[i] == pytest.approx(28.0, abs=0.3)
+    assert attracted.labels[i][0] == "A"
+    assert np.allclose(P_LONGITUDINAL @ w, -w, atol=1e-8)
+    assert attracted.second_asymmetric_mac > 0.95
+    assert attracted.yaw_fraction[i] > 0.7                     # yaw dominates the kinetic energy
+    sp = attracted.energy_split[i]
+    assert sp["track rods"] + sp["connecting beams"] > 0.5 and sp["bending"] > 0.5
+    piv = mode_pivots(attracted, i)                             # pivots on/near the magnets
+    assert np.all(np.abs(piv[:, 0]) < F0.magnet_length_m / 2) and np.all(np.abs(piv[:, 1]) < 0.3)
+    assert "yaw-dominated" in attracted.description[i]
+    # it is not the second mode antisymmetric about the longitudinal axis in plain frequency order:
+    # the frame's lateral suspension modes on the magnetic springs come first
+    assert attracted.antisymmetric_longitudinal().index(i) >= 1
+
+
+def test_second_asymmetric_raises_without_candidates(attracted):
+    fm = dataclasses.replace(attracted, second_asymmetric_index=-1)
+    with pytest.raises(GeometryError, match="second_asymmetric"):
+        fm.second_asymmetric()
+
+
+def test_calibration_sensitivity_matches_energy_split():
+    """Rayleigh/Hellmann–Feynman: d ln f / d ln I (both beams) = ½ (bending strain-energy share)."""
+    r = calibration_report(F0, KX)
+    sp = r["modes"].energy_split[r["index"]]
+    assert r["dlnf_dlnI"]["both"] == pytest.approx(0.5 * sp["bending"], rel=0.02)
+    assert r["dlnf_dlnI"]["both"] == pytest.approx(r["dlnf_dlnI"]["track_rod"] + r["dlnf_dlnI"]["conn_beam"], rel=0.02)
+    assert r["freq_hz"] == pytest.approx(r["modes"].freq_hz[r["index"]])
+
+
+def test_mode_pivots_recover_pivot_motion():
+    piv = np.array([[0.1, -0.2], [-0.3, 0.05], [0.2, 0.2], [0.0, -0.1]])
+    T = pivot_transform(piv)
+    shapes = np.column_stack([T @ np.array([1.0, -0.5, 2.0, 0.7]), np.tile([1.0, 0.0, 0.0], 4)])
+    fm = FrameModes(freq_hz=np.array([1.0, 2.0]), shapes=shapes, labels=["?-?"] * 2, description=["", ""],
+                    sym_long=np.zeros(2), sym_lat=np.zeros(2), yaw_fraction=np.zeros(2), energy_split=[{}, {}])
+    assert np.allclose(mode_pivots(fm, 0), piv)
+    assert np.all(np.isinf(mode_pivots(fm, 1)))                # pure translation: pivot at infinity
+
+
+def test_corner_lateral_stiffness_energy():
+    rng = np.random.default_rng(4)
+    xi, k = np.array([0.4, 0.1, -0.2, -0.45]), np.array([1e5, 3e5, 2e5, 1.5e5])
+    Kc = corner_lateral_stiffness(xi, k)
+    q = rng.normal(size=(4, 3))
+    U = sum(np.sum(k * (q[c, 1] + xi * q[c, 2]) ** 2) for c in range(4))
+    assert q.ravel() @ Kc @ q.ravel() == pytest.approx(U)
+    with pytest.raises(GeometryError):
+        corner_lateral_stiffness(xi, -k)
+
+
+def test_bad_K_extra():
+    with pytest.raises(GeometryError, match="K_extra"):
+        frame_modes(F0, np.zeros((4, 4)))
+
+
+def test_asymmetric_extra_gives_mixed_labels():
+    Kx = KX.copy()
+    Kx[1, 1] += 5e6  # stiffen corner 1 laterally only: left/right symmetry broken
+    fm = frame_modes(F0, Kx)
+    assert any(lab[0] == "?" for lab in fm.labels)
