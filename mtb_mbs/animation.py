@@ -8,8 +8,9 @@ directory"): `timeseries.npz` (t, q (nt,4,3), F_N (nt,4,n_e), v_rel
 Scene (vehicle frame, x forward, y left, z up; MODEL §1): static rails, the
 four rigid corner magnets with their brake elements (meshes from
 `geometry.meshes`, body coordinates), and the four beams. The corner motion
-q_k = (x_k, y_k, psi_k) is amplified by `scale` and applied with exact rigid
-kinematics, r_world = X_k + scale*(x_k, y_k) + R(scale*psi_k) r_body. The
+q_k = (x_k, y_k, psi_k) is amplified about a reference q_ref (the window mean
+for amplify="vibration", zero for "displacement"), qa = q_ref + scale (q − q_ref),
+and applied with exact rigid kinematics, r_world = X_k + (qa_x, qa_y) + R(qa_psi) r_body. The
 beams are clamped to the magnets (geometry.layout); their deformed centre line
 between the attachment points A (s = 0) and B (s = 1) is interpolated from the
 end displacements with the beam shape functions: linear for the axial
@@ -45,12 +46,13 @@ import numpy as np
 
 __all__ = [
     "AnimationInputError", "Results", "AnimationData", "load_results", "default_scale",
-    "beam_specs", "beam_centerline", "corner_world_poses", "build_animation", "export_animation",
+    "beam_specs", "beam_centerline", "corner_world_poses", "amplified", "build_animation", "export_animation",
     "read_animation_html", "dominant_frequency", "operating_deflection_shape", "contact_sheet",
-    "screenshot_html", "find_chromium", "COLOR_MODES",
+    "screenshot_html", "find_chromium", "COLOR_MODES", "AMPLIFY_MODES",
 ]
 
 COLOR_MODES = ("normal_force", "stick_slip")
+AMPLIFY_MODES = ("vibration", "displacement")
 REQUIRED_KEYS = ("t", "q")
 FPS_RANGE = (1, 240)
 N_SEG_DEFAULT = 8
@@ -120,10 +122,21 @@ def load_results(results_dir) -> Results:
         raise AnimationInputError(f"'{ts}': key 'q' has shape {q.shape}, expected (nt, 4, 3) with nt = {nt}")
     if nt < 2:
         raise AnimationInputError(f"'{ts}': key 't' has {nt} sample(s), need at least 2")
-    if not (np.all(np.isfinite(t)) and np.all(np.diff(t) > 0)):
-        raise AnimationInputError(f"'{ts}': key 't' must be finite and strictly increasing")
-    if not np.all(np.isfinite(q)):
-        raise AnimationInputError(f"'{ts}': key 'q' contains non-finite values")
+    if not (np.all(np.isfinite(t)) and np.all(np.diff(t) >= 0)):
+        raise AnimationInputError(f"'{ts}': key 't' must be finite and non-decreasing")
+    keep = np.ones(nt, dtype=bool)
+    keep[:-1] = np.diff(t) > 0              # repeated output times: keep the last sample
+    bad = ~np.all(np.isfinite(q.reshape(nt, -1)), axis=1)
+    if bad.any():                           # e.g. a diverged run: animate up to the first non-finite sample
+        first = int(np.argmax(bad))
+        warnings.warn(f"'{ts}': q is non-finite from t = {t[first]:g} s on; animating up to there", stacklevel=2)
+        keep[first:] = False
+    if not keep.all():
+        data = {k: (np.asarray(v)[keep] if np.ndim(v) and np.shape(v)[0] == nt else v) for k, v in data.items()}
+        t, q = np.asarray(data["t"], dtype=float).reshape(-1), q[keep]
+        nt = t.size
+        if nt < 2:
+            raise AnimationInputError(f"'{ts}': fewer than 2 distinct finite samples")
 
     pj = path / "params.json"
     if pj.is_file():
@@ -297,6 +310,8 @@ class AnimationData:
     movers: list = field(default_factory=list)       # (path, vertices, faces, rgb int, opacity)
     color_range: tuple = (0.0, 1.0)
     extent_m: float = 3.0                            # overall length of the frame (camera distance)
+    q_ref: np.ndarray = field(default_factory=lambda: np.zeros((4, 3)))   # displayed = q_ref + scale (q - q_ref)
+    amplify: str = "vibration"
 
     @property
     def n_frames(self) -> int:
@@ -386,9 +401,29 @@ def _check_scale(scale):
     return s
 
 
+def amplified(q: np.ndarray, q_ref: np.ndarray, scale: float) -> np.ndarray:
+    """Displayed corner coordinates q_ref + scale·(q − q_ref) (q_ref = 0: plain amplification)."""
+    return q_ref + scale * (np.asarray(q, dtype=float) - q_ref)
+
+
+def _reference(res: Results, t0, t1, amplify):
+    """q_ref (4,3): the window mean of q for amplify='vibration', zero for 'displacement'."""
+    if amplify not in AMPLIFY_MODES:
+        raise AnimationInputError(f"amplify = {amplify!r}: must be one of {list(AMPLIFY_MODES)}")
+    win = (res.t >= t0) & (res.t <= t1)
+    qw = res.q[win] if np.count_nonzero(win) >= 2 else _interp(np.linspace(t0, t1, 50), res.t, res.q)
+    q_ref = qw.mean(axis=0) if amplify == "vibration" else np.zeros((4, 3))
+    return q_ref, qw
+
+
 def build_animation(results, t0=None, t1=None, scale=None, fps=30, color_by="normal_force",
-                    n_seg: int = N_SEG_DEFAULT) -> AnimationData:
-    """Python-side animation: frame times t0 + j/fps (j < round((t1−t0)·fps)), body transforms, colours."""
+                    n_seg: int = N_SEG_DEFAULT, amplify: str = "vibration") -> AnimationData:
+    """Python-side animation: frame times t0 + j/fps (j < round((t1−t0)·fps)), body transforms, colours.
+
+    Displayed corner motion q_ref + scale·(q − q_ref): amplify='vibration' takes q_ref = mean of q over
+    the window (the static deflection is shown true to size, the vibration amplified), 'displacement'
+    q_ref = 0 (the whole displacement from the nominal position amplified).
+    """
     res = results if isinstance(results, Results) else load_results(results)
     if color_by not in COLOR_MODES:
         raise AnimationInputError(f"color_by = {color_by!r}: must be one of {list(COLOR_MODES)}")
@@ -397,14 +432,15 @@ def build_animation(results, t0=None, t1=None, scale=None, fps=30, color_by="nor
     frame, elements = res.frame, res.elements
     ft = t0 + np.arange(nf) / fps
     ft[-1] = min(ft[-1], float(res.t[-1]))
-    win = (res.t >= t0) & (res.t <= t1)
+    q_ref, qw = _reference(res, t0, t1, amplify)
     if scale is None:
-        scale = default_scale(frame, res.q[win] if np.any(win) else _interp(ft, res.t, res.q))
+        scale = default_scale(frame, qw - q_ref)
     q = _interp(ft, res.t, res.q)
-    poses = corner_world_poses(frame, q, scale)
+    poses = corner_world_poses(frame, amplified(q, q_ref, scale), 1.0)
     rgb, crange = _element_colors(res, ft, color_by)
     data = AnimationData(t0=t0, t1=t1, fps=fps, scale=scale, color_by=color_by, frame_times=ft, poses=poses,
-                         color_range=crange, extent_m=float(frame.magnet_pitch_m + frame.magnet_length_m))
+                         color_range=crange, extent_m=float(frame.magnet_pitch_m + frame.magnet_length_m),
+                         q_ref=q_ref, amplify=amplify)
 
     gm, magnet, elems = _meshes(frame, elements)
     mz = np.asarray(magnet.vertices)[:, 2]
@@ -452,9 +488,11 @@ def _f32(a) -> "object":
 
 
 def _commands(data: AnimationData) -> list[dict]:
-    from meshcat.commands import SetObject, SetProperty, SetTransform
-    from meshcat.geometry import MeshPhongMaterial, TriangularMeshGeometry
-    from meshcat.path import Path as MPath
+    with warnings.catch_warnings():   # meshcat/__init__ imports its zmq server (pyzmq deprecation warning)
+        warnings.simplefilter("ignore", DeprecationWarning)
+        from meshcat.commands import SetObject, SetProperty, SetTransform
+        from meshcat.geometry import MeshPhongMaterial, TriangularMeshGeometry
+        from meshcat.path import Path as MPath
 
     def mpath(p):
         return MPath(tuple(x for x in p.split("/") if x))
@@ -509,8 +547,11 @@ def _matrix(pos, quat) -> np.ndarray:
 
 
 def _viewer_js() -> str:
-    import meshcat
-    p = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
+    import importlib.util
+    spec = importlib.util.find_spec("meshcat")
+    if spec is None or spec.origin is None:
+        raise ImportError("meshcat is not installed (pip install meshcat)")
+    p = Path(spec.origin).parent / "viewer" / "dist" / "main.min.js"
     if not p.is_file():
         raise FileNotFoundError(f"meshcat viewer bundle not found at {p}")
     return p.read_text(encoding="utf-8")
@@ -554,6 +595,7 @@ def _html(data: AnimationData, title: str) -> str:
     meta = {
         "format": "mtb-mbs-animation/1", "title": title, "t0": data.t0, "t1": data.t1, "fps": data.fps,
         "n_frames": data.n_frames, "scale": data.scale, "color_by": data.color_by,
+        "amplify": data.amplify, "q_ref": np.asarray(data.q_ref).tolist(),
         "color_range": list(data.color_range), "frame_time_first": float(data.frame_times[0]),
         "frame_time_last": float(data.frame_times[-1]),
         "bodies": sorted(data.transforms), "colored": sorted(data.colors),
@@ -581,21 +623,23 @@ def _esc(s: str) -> str:
 
 
 def export_animation(results_dir, out_html=None, t0=None, t1=None, scale=None, fps=30,
-                     color_by="normal_force") -> Path:
+                     color_by="normal_force", amplify="vibration") -> Path:
     """Write a self-contained meshcat HTML of the run's vibration; returns its path.
 
     Default out_html: RESULTS_DIR/animation.html; default window: the whole run;
-    default scale: peak magnet-end displacement = 5 % of the magnet length.
+    default scale: peak amplified magnet-end displacement = 5 % of the magnet length;
+    amplify: 'vibration' (about the window mean, default) or 'displacement' (about nominal).
     """
     res = load_results(results_dir)
-    data = build_animation(res, t0=t0, t1=t1, scale=scale, fps=fps, color_by=color_by)
+    data = build_animation(res, t0=t0, t1=t1, scale=scale, fps=fps, color_by=color_by, amplify=amplify)
     out = Path(out_html) if out_html is not None else res.path / "animation.html"
     if out.exists() and out.is_dir():
         raise AnimationInputError(f"out_html '{out}': is a directory")
     if not out.parent.is_dir():
         raise AnimationInputError(f"out_html '{out}': directory '{out.parent}' does not exist")
+    what = "vibration about the mean" if data.amplify == "vibration" else "displacement"
     title = (f"mtb-mbs {res.path.name}: t = {data.t0:.3f}–{data.t1:.3f} s, {data.fps} fps, "
-             f"vibration x{data.scale:.3g}, colour: {data.color_by.replace('_', ' ')}")
+             f"{what} x{data.scale:.3g}, colour: {data.color_by.replace('_', ' ')}")
     if data.color_by == "normal_force":
         title += f" (0–{data.color_range[1]:.4g} N)"
     tmp = out.with_name(out.name + ".tmp")
@@ -746,7 +790,8 @@ def _transform_pts(pose, pts):
 
 
 def contact_sheet(results_dir, out_png=None, t0=None, t1=None, scale=None, n_frames: int = 4,
-                  color_by="normal_force", screenshot: bool = False, dpi: int = 110) -> Path:
+                  color_by="normal_force", screenshot: bool = False, dpi: int = 110,
+                  amplify: str = "vibration") -> Path:
     """PNG for reports: top views of the amplified deformed frame at n_frames times in [t0, t1],
     the operating deflection shape at the dominant frequency (F_brake if present, else the yaws),
     the spectrum, and optionally a headless-Chromium screenshot of the 3D HTML.
@@ -765,10 +810,11 @@ def contact_sheet(results_dir, out_png=None, t0=None, t1=None, scale=None, n_fra
     out = Path(out_png) if out_png is not None else res.path / "contact_sheet.png"
     win = (res.t >= t0) & (res.t <= t1)
     tw, qw = res.t[win], res.q[win]
+    q_ref, _ = _reference(res, t0, t1, amplify)
     if scale is None:
-        scale = default_scale(res.frame, qw)
+        scale = default_scale(res.frame, qw - q_ref)
     times = np.linspace(t0, t1, n_frames)
-    poses = corner_world_poses(res.frame, _interp(times, res.t, res.q), scale)
+    poses = corner_world_poses(res.frame, amplified(_interp(times, res.t, res.q), q_ref, scale), 1.0)
     rgb, crange = _element_colors(res, times, color_by)
 
     gm, magnet, elems = _meshes(res.frame, res.elements)
@@ -789,7 +835,8 @@ def contact_sheet(results_dir, out_png=None, t0=None, t1=None, scale=None, n_fra
         exe = find_chromium()
         if exe is not None:
             with tempfile.TemporaryDirectory() as td:
-                h = export_animation(res.path, Path(td) / "a.html", t0=t0, t1=t1, scale=scale, color_by=color_by)
+                h = export_animation(res.path, Path(td) / "a.html", t0=t0, t1=t1, scale=scale, color_by=color_by,
+                                     amplify=amplify)
                 png = screenshot_html(h, Path(td) / "s.png", t=t0, chromium=exe)
                 shot = plt.imread(png)
 

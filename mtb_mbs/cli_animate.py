@@ -1,7 +1,8 @@
 """`mtb-mbs animate RESULTS_DIR`: self-contained 3D vibration animation (meshcat HTML) of a run.
 
 Usage: mtb-mbs animate RESULTS_DIR [-o FILE.html] [--t0 S --t1 S] [--scale X] [--fps N]
-                       [--color-by normal_force|stick_slip] [--contact-sheet FILE.png] [--screenshot]
+                       [--amplify vibration|displacement] [--color-by normal_force|stick_slip]
+                       [--contact-sheet FILE.png] [--screenshot]
 """
 from __future__ import annotations
 
@@ -25,6 +26,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--scale", type=float, default=None, metavar="X",
                    help="vibration amplification (default: peak magnet-end displacement = 5 %% of magnet length)")
     p.add_argument("--fps", type=int, default=30, metavar="N", help="frames per second (default 30)")
+    p.add_argument("--amplify", choices=("vibration", "displacement"), default="vibration",
+                   help="amplify the vibration about the window mean (default) or the whole displacement")
     p.add_argument("--color-by", choices=COLOR_MODES, default="normal_force",
                    help="element colour: normal force or stick/slip (|v_rel| < 2 eps_v)")
     p.add_argument("--contact-sheet", metavar="FILE.png", default=None,
@@ -40,11 +43,11 @@ def run(args) -> int:
     from mtb_mbs.animation import AnimationInputError, contact_sheet, export_animation
     try:
         out = export_animation(args.results_dir, args.output, t0=args.t0, t1=args.t1, scale=args.scale,
-                               fps=args.fps, color_by=args.color_by)
+                               fps=args.fps, color_by=args.color_by, amplify=args.amplify)
         print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB)")
         if args.contact_sheet:
             cs = contact_sheet(args.results_dir, args.contact_sheet, t0=args.t0, t1=args.t1, scale=args.scale,
-                               color_by=args.color_by, screenshot=args.screenshot)
+                               color_by=args.color_by, screenshot=args.screenshot, amplify=args.amplify)
             print(f"wrote {cs}")
     except AnimationInputError as exc:
         print(f"mtb-mbs animate: error: {exc}", file=sys.stderr)

@@ -123,6 +123,9 @@ def test_embedded_transforms_match_stored_corner_motion(results, html):
     with np.load(results / "timeseries.npz") as z:
         t, q = z["t"], z["q"]
     X = corner_nominal_positions(load_params().frame)
+    win = (t >= 0.5) & (t <= 1.5)
+    q_ref = q[win].mean(axis=0)          # amplify="vibration": about the window mean
+    np.testing.assert_allclose(dec["meta"]["q_ref"], q_ref, rtol=1e-12, atol=1e-15)
     for j in (0, 9, 27):          # frames that fall on stored samples (1 ms grid)
         tj = 0.5 + j / 30
         ij = int(np.argmin(np.abs(t - tj)))
@@ -130,15 +133,16 @@ def test_embedded_transforms_match_stored_corner_motion(results, html):
         for k in range(4):
             pos = dec["tracks"][f"/meshcat/mtb/magnet{k + 1}"][".position"][1][j]
             quat = dec["tracks"][f"/meshcat/mtb/magnet{k + 1}"][".quaternion"][1][j]
-            np.testing.assert_allclose(pos[:2], X[k] + scale * q[ij, k, :2], atol=2e-6)
+            qa = q_ref[k] + scale * (q[ij, k] - q_ref[k])
+            np.testing.assert_allclose(pos[:2], X[k] + qa[:2], atol=2e-6)
             assert pos[2] == 0.0
             yaw = 2 * math.atan2(quat[2], quat[3])
-            assert yaw == pytest.approx(scale * q[ij, k, 2], abs=1e-6)
+            assert yaw == pytest.approx(qa[2], abs=1e-6)
             assert quat[0] == 0.0 and quat[1] == 0.0
 
 
 def test_python_side_animation_matches_corner_motion(results):
-    data = anim.build_animation(results, t0=0.2, t1=1.2, fps=25, scale=50.0)
+    data = anim.build_animation(results, t0=0.2, t1=1.2, fps=25, scale=50.0, amplify="displacement")
     assert data.n_frames == 25 and data.scale == 50.0
     res = anim.load_results(results)
     for j in (0, 12, 24):
@@ -149,13 +153,48 @@ def test_python_side_animation_matches_corner_motion(results):
 
 
 def test_default_scale_peak_is_five_percent_of_magnet_length(results):
-    data = anim.build_animation(results, fps=10)
     res = anim.load_results(results)
     L = res.frame.magnet_length_m
-    # peak magnet-end displacement of the amplified motion, over the stored samples
-    d = max(np.max(np.hypot(data.scale * res.q[:, :, 0], data.scale * (res.q[:, :, 1] + s * 0.5 * L * res.q[:, :, 2])))
-            for s in (1, -1))
-    assert d == pytest.approx(0.05 * L, rel=1e-9)
+    for amplify in ("displacement", "vibration"):
+        data = anim.build_animation(results, fps=10, amplify=amplify)
+        dq = res.q - (res.q.mean(axis=0) if amplify == "vibration" else 0.0)
+        # peak magnet-end displacement of the amplified part of the motion, over the stored samples
+        d = max(np.max(np.hypot(data.scale * dq[:, :, 0], data.scale * (dq[:, :, 1] + s * 0.5 * L * dq[:, :, 2])))
+                for s in (1, -1))
+        assert d == pytest.approx(0.05 * L, rel=1e-9)
+
+
+def test_static_offset_is_not_amplified_in_vibration_mode(tmp_path):
+    """A constant corner offset (e.g. static pad deflection under braking) is shown true to size."""
+    r = _write_results(tmp_path / "off", T=1.0)
+    with np.load(r / "timeseries.npz") as z:
+        d = {k: z[k] for k in z.files}
+    d["q"] = d["q"] + np.array([1.2e-3, 0.0, 0.0])        # 1.2 mm rigid shift of all corners in x
+    np.savez(r / "timeseries.npz", **d)
+    v = anim.build_animation(r, fps=20, amplify="vibration")
+    p = anim.build_animation(r, fps=20, amplify="displacement")
+    X = anim._corner_positions(anim.load_results(r).frame)
+    mean_v = v.poses.mean(axis=0)[:, 0] - X[:, 0]
+    assert np.all(np.abs(mean_v - 1.2e-3) < 0.01 * 0.05)            # offset kept at true size
+    mean_p = p.poses.mean(axis=0)[:, 0] - X[:, 0]
+    assert np.all(np.abs(mean_p - p.scale * 1.2e-3) < 0.01 * 0.05)  # 'displacement' amplifies it
+    assert p.scale < v.scale / 5                                     # offset dominates the plain amplification
+
+
+def test_repeated_times_and_divergence_are_handled(tmp_path):
+    r = _write_results(tmp_path / "dup", T=1.0)
+    with np.load(r / "timeseries.npz") as z:
+        d = {k: z[k] for k in z.files}
+    idx = np.r_[np.arange(500), 499, np.arange(500, d["t"].size)]    # one repeated output time
+    d = {k: v[idx] for k, v in d.items()}
+    d["q"][800:] = np.nan                                            # diverged at t = 0.799 s
+    np.savez(r / "timeseries.npz", **d)
+    with pytest.warns(UserWarning, match="non-finite"):
+        res = anim.load_results(r)
+    assert np.all(np.diff(res.t) > 0) and res.t[-1] == pytest.approx(0.798)
+    with pytest.warns(UserWarning):
+        data = anim.build_animation(r, fps=30)
+    assert data.n_frames == round(0.798 * 30) and np.all(np.isfinite(data.poses))
 
 
 # --------------------------------------------------------------------------- beam shape
