@@ -177,7 +177,9 @@ def pad_stiffness(frame: FrameLayout, fs: FrameStiffness, *, damping: bool = Fal
     """Transmission pads to the (fixed) bogie: k_pad Σ_j rowⱼᵀ rowⱼ (12x12); damping=True gives d_pad Σ rowᵀrow.
 
     The pad point displacement is taken from the condensation without pad load (pad in series with
-    the local beam compliance neglected: the connecting beam is loaded axially there, EA/(L/2) ≫ k_pad).
+    the local beam compliance neglected). Measured on the reference brake against the pad spring
+    placed at the beam midpoint before condensation: the pad-dominated modes (33–56 Hz) are up to
+    1.1 % too high, the 28 Hz corner-yaw mode is unchanged (< 0.01 %).
     """
     k = frame.pad_damping_Ns_per_m if damping else frame.pad_stiffness_N_per_m
     return k * fs.pad_rows.T @ fs.pad_rows

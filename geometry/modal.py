@@ -137,6 +137,10 @@ def _split_degenerate(lam, W, M, ops, rtol=1e-7):
     return W
 
 
+def _pct(x: float) -> str:
+    return f"{100 * max(x, 0.0):.0f}%"  # shares: round-off can make a zero share slightly negative
+
+
 def _yaw_pattern(label: str) -> str:
     long_txt = {"A": "left/right in phase", "S": "left/right in antiphase"}
     lat_txt = {"A": "front/rear in phase", "S": "front/rear in antiphase"}
@@ -203,12 +207,12 @@ def frame_modes(frame: FrameLayout, K_extra=None, n_sub: int = 8, fs: FrameStiff
         if U <= 0 or freq[i] < 1e-6 * max(freq.max(), 1e-300):
             strain = "rigid-body mode (no strain energy)"
         else:
-            strain = (f"strain energy: beams {100 * beams:.0f}% (bending {100 * sp['bending']:.0f}%: "
-                      f"track rods {100 * sp['track rods']:.0f}%, connecting beams {100 * sp['connecting beams']:.0f}%), "
-                      f"pads {100 * sp['pads']:.0f}%, K_extra {100 * sp['extra']:.0f}%")
+            strain = (f"strain energy: beams {_pct(beams)} (bending {_pct(sp['bending'])}: "
+                      f"track rods {_pct(sp['track rods'])}, connecting beams {_pct(sp['connecting beams'])}), "
+                      f"pads {_pct(sp['pads'])}, K_extra {_pct(sp['extra'])}")
         yaw_txt = f"corners yaw {_yaw_pattern(lab)}" if fpsi >= 0.05 else "corners translate, hardly yaw"
-        desc.append(f"{lab} {freq[i]:.2f} Hz: {dominant}-dominated (kinetic energy yaw {100 * fpsi:.0f}%, "
-                    f"y {100 * fy:.0f}%, x {100 * fx:.0f}%); {yaw_txt}; {strain}")
+        desc.append(f"{lab} {freq[i]:.2f} Hz: {dominant}-dominated (kinetic energy yaw {_pct(fpsi)}, "
+                    f"y {_pct(fy)}, x {_pct(fx)}); {yaw_txt}; {strain}")
         labels.append(lab)
         s_lo.append(a)
         s_la.append(b)

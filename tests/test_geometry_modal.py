@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from geometry.frame_fe import frame_stiffness, pad_stiffness, pivot_transform
-from geometry.layout import BeamSection, ElementLayout, FrameLayout, GeometryError, element_layout_arrays
+from geometry.layout import ElementLayout, FrameLayout, GeometryError, element_layout_arrays
 from geometry.modal import (
     P_LATERAL,
     P_LONGITUDINAL,
