@@ -35,7 +35,7 @@ import numpy as np
 import exudyn as exu
 from exudyn.itemInterface import (
     NodeRigidBody2D, ObjectRigidBody2D, NodeGenericODE1, ObjectGenericODE1,
-    ObjectGenericODE2, ObjectBeamGeometricallyExact2D, MarkerBodyRigid, MarkerNodeRigid,
+    ObjectGenericODE2, ObjectBeamGeometricallyExact2D, MarkerBodyPosition,
     MarkerNodePosition, MarkerNodeCoordinate, ObjectJointRevolute2D, ObjectConnectorCoordinate,
     ObjectConnectorCoordinateSpringDamper, NodePointGround,
 )
@@ -124,7 +124,8 @@ class ModelOptions:
     kinematics: str = "exact"
     external_Q: np.ndarray | None = None   # constant generalized load (12,) on the corners
     use_cache: bool = True
-    beam_n_sub: int = 8
+    pads: bool = True                      # False: no transmission pads (static checks on K_f alone)
+    beam_n_sub: int = 16
     beam_mass_per_length_kg_m: float = 0.0
 
 
@@ -150,8 +151,8 @@ class MbsModel:
         fs = frame_stiffness(fr)
         self.K_f = np.asarray(fs.K, dtype=float)
         self.pad_rows = np.asarray(fs.pad_rows, dtype=float)
-        self.k_pad = float(fr.pad_stiffness_N_per_m)
-        self.d_pad = float(fr.pad_damping_Ns_per_m)
+        self.k_pad = float(fr.pad_stiffness_N_per_m) if opt.pads else 0.0
+        self.d_pad = float(fr.pad_damping_Ns_per_m) if opt.pads else 0.0
         PtP = self.pad_rows.T @ self.pad_rows
         self.K_pad = self.k_pad * PtP
         self.D_pad = self.d_pad * PtP
@@ -222,18 +223,15 @@ class MbsModel:
         self.idx1 = np.arange(i1, i1 + 4)
         self.n_ode2 = len(sd.GetODE2Coordinates())
         self.n_ode1 = len(sd.GetODE1Coordinates())
-        self._contiguous = bool(np.array_equal(self.idx2, np.arange(12)) and self.n_ode1 == 4)
+        self._contiguous = bool(np.array_equal(self.idx2, np.arange(12)) and self.n_ode2 == 12 and self.n_ode1 == 4)
 
     def _build_beams(self, P):
         """Beams as ObjectBeamGeometricallyExact2D, joined rigidly to the magnets (MODEL §2 cross-check)."""
         mbs, fr, opt = self.mbs, self.params.frame, self.options
-        a, ea = fr.track_rod_attach_xi_m, fr.track_rod_attach_eta_m
-        bx, eb = fr.conn_beam_attach_xi_m, fr.conn_beam_attach_eta_m
-        # body coordinates of the attachment points; inward = toward y = 0
-        inward = np.array([-1.0, 1.0, 1.0, -1.0])   # left magnets 1, 4 lie at +y
-        front = np.array([1.0, 1.0, -1.0, -1.0])
-        tr = [(front[k] * a, inward[k] * ea) for k in range(4)]
-        cb = [(-front[k] * bx, inward[k] * eb) for k in range(4)]
+        from geometry.layout import conn_beam_attachments, track_rod_attachments
+
+        tr = [tuple(r) for r in np.asarray(track_rod_attachments(fr), dtype=float)]
+        cb = [tuple(r) for r in np.asarray(conn_beam_attachments(fr), dtype=float)]
         self.pad_nodes = []
         self.beam_objects = []
         b = self.b
@@ -251,7 +249,7 @@ class MbsModel:
                                                          initialCoordinates=[0, 0, 0])))
             EI = section.E_Pa * section.I_m4
             EA = section.E_Pa * section.A_m2
-            GA = section.G_Pa * section.A_m2 * section.shear_factor if section.shear_factor > 0 else 1e3 * EA
+            GA = section.G_Pa * section.A_m2 * section.shear_factor if section.shear_factor > 0 else 100.0 * EA
             mpl = max(opt.beam_mass_per_length_kg_m, 0.0)
             for i in range(n):
                 self.beam_objects.append(mbs.AddObject(ObjectBeamGeometricallyExact2D(
@@ -261,14 +259,14 @@ class MbsModel:
                     bendingDamping=b * EI, axialDamping=b * EA, shearDamping=b * GA,
                     includeReferenceRotations=True)))
             for k, nd in ((k1, nodes[0]), (k2, nodes[-1])):
-                mb = mbs.AddMarker(MarkerBodyRigid(bodyNumber=self.bodies[k],
-                                                   localPosition=[att[k][0], att[k][1], 0.0]))
-                mn = mbs.AddMarker(MarkerNodeRigid(nodeNumber=nd))
+                mb = mbs.AddMarker(MarkerBodyPosition(bodyNumber=self.bodies[k],
+                                                      localPosition=[att[k][0], att[k][1], 0.0]))
+                mn = mbs.AddMarker(MarkerNodePosition(nodeNumber=nd))
                 mbs.AddObject(ObjectJointRevolute2D(markerNumbers=[mb, mn]))
                 c1 = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=self.body_nodes[k], coordinate=2))
                 c2 = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=nd, coordinate=2))
                 mbs.AddObject(ObjectConnectorCoordinate(markerNumbers=[c1, c2]))
-            if pad:
+            if pad and opt.pads:
                 mid = nodes[n // 2] if n % 2 == 0 else None
                 if mid is None:
                     raise ValueError("beam_n_sub must be even (pad at the connecting beam's midpoint)")
@@ -337,6 +335,32 @@ class MbsModel:
         sd.SetODE2Coordinates(list(np.asarray(q, float).reshape(12)), configuration=Ini)
         sd.SetODE2Coordinates_t(list(np.asarray(qd, float).reshape(12)), configuration=Ini)
         sd.SetODE1Coordinates(list(np.asarray(phi, float).reshape(4)), configuration=Ini)
+
+    def add_ground_constraints(self, dofs) -> None:
+        """Hold corner coordinates (indices into q) at zero by coordinate constraints, then re-assemble."""
+        mbs = self.mbs
+        g = mbs.AddNode(NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
+        mg = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=g, coordinate=0))
+        for j in dofs:
+            mk = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=self.body_nodes[int(j) // 3], coordinate=int(j) % 3))
+            mbs.AddObject(ObjectConnectorCoordinate(markerNumbers=[mg, mk]))
+        mbs.Assemble()
+
+    def solve_static(self, t: float = 0.0, load_steps: int = 1) -> np.ndarray:
+        """Static equilibrium q (12,) with the fluxes held at their initial values (Exudyn static solver)."""
+        ss = exu.SimulationSettings()
+        ss.solution.file.write = False
+        ss.staticSolver.verboseMode = 0
+        ss.staticSolver.newton.maxIterations = 50
+        ss.staticSolver.numberOfLoadSteps = int(load_steps)
+        ss.staticSolver.constrainODE1Coordinates = True
+        ss.staticSolver.newton.relativeTolerance = 1e-5
+        ss.staticSolver.newton.absoluteTolerance = 1e-6
+        ss.staticSolver.computeLoadsJacobian = True
+        ok = self.mbs.SolveStatic(ss)
+        if not ok:
+            raise RuntimeError("Exudyn static solver did not converge")
+        return self.get_state()[0]
 
     def pad_forces(self, q, qd):
         """F_pad (…,2): pad force on the frame in +x, left/right = −(k_pad·pad_rows q + d_pad·pad_rows q̇).
