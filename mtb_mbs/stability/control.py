@@ -160,38 +160,68 @@ class ClosedLoop:
         return self.system.observables(X, v_v)
 
 
-def minimal_gain(system, v_values=None, *, k_max: float | None = None,
-                 rel_tol: float = 1e-3, margin: float = 0.0) -> float:
-    """Smallest anti-phase gain k ≥ 0 such that max Re λ_cl < −margin at every
-    velocity of ``v_values`` (default 150 → 0.5 km/h, 60 points): bracket by
-    doubling, then bisection to ``rel_tol``.  Returns 0 if the open loop is
-    already stable; raises ControlError if no gain up to k_max stabilizes."""
+def _worst_closed_loop(lins, k):
+    return max(np.linalg.eigvals(closed_loop_jacobian(L, feedback_gain(L, "anti-phase", k))).real.max()
+               for L in lins)
+
+
+def gain_window(system, v_values=None, *, k_lo: float | None = None, k_hi: float | None = None,
+                n_grid: int = 281, rel_tol: float = 1e-3, margin: float = 0.0):
+    """Stable range [k_min, k_max] of the anti-phase gain over ``v_values``
+    (default 150 → 0.5 km/h, 60 points).
+
+    max Re λ_cl(k) over the velocities is not monotone in k: k damps the
+    critical pair, but the static part of K (−kω/C_u on Δα) raises the flux
+    at standstill-like (DC) perturbations by kω/(∂C_φ/∂φ) per rad, and the
+    flux-dependent friction moment then diverges (a real eigenvalue crosses
+    zero) above some k_max.  A geometric grid over [k_lo, k_hi] (default
+    1e-5…1e2 × the steady flux per rad) finds the first stable gain; both ends
+    are refined by bisection to ``rel_tol``.  Returns (k_min, k_max); raises
+    ControlError if no grid gain stabilizes the whole range.
+    """
     _require_quarter(system)
     if v_values is None:
         v_values = velocity_grid_kmh(150, 0.5, 60) * KMH
     lins = [linearize(system, v) for v in v_values]
+    stable = lambda k: _worst_closed_loop(lins, k) < -margin  # noqa: E731
+    if stable(0.0):
+        lo_end = 0.0
+    else:
+        lo_end = None
+    phi_scale = float(np.max([abs(L.x0[system.flux_index]) for L in lins]))
+    k_lo = 1e-5 * phi_scale if k_lo is None else k_lo
+    k_hi = 1e2 * phi_scale if k_hi is None else k_hi
+    grid = np.geomspace(k_lo, k_hi, n_grid)
+    flags = [stable(k) for k in grid]
+    if not any(flags):
+        best = min(grid, key=lambda k: _worst_closed_loop(lins, k))
+        raise ControlError(
+            f"no anti-phase gain k in [{k_lo:.3g}, {k_hi:.3g}] Wb/rad stabilizes the whole velocity "
+            f"range; best k = {best:.4g} Wb/rad leaves max Re λ = {_worst_closed_loop(lins, best):.4g} 1/s")
+    j = flags.index(True)
 
-    def worst(k):
-        return max(np.linalg.eigvals(closed_loop_jacobian(L, feedback_gain(L, "anti-phase", k))).real.max()
-                   for L in lins)
+    def bisect(a, b, a_stable):
+        while b - a > rel_tol * b:
+            mid = 0.5 * (a + b)
+            if stable(mid) == a_stable:
+                a = mid
+            else:
+                b = mid
+        return a, b
 
-    if worst(0.0) < -margin:
-        return 0.0
-    x0s = np.array([L.x0[system.flux_index] for L in lins])
-    k = 1e-3 * float(np.max(np.abs(x0s))) if k_max is None else k_max * 1e-6
-    k_lim = k_max if k_max is not None else 1e6 * float(np.max(np.abs(x0s)))
-    while worst(k) >= -margin:
-        k *= 2.0
-        if k > k_lim:
-            raise ControlError(f"no anti-phase gain k <= {k_lim:g} Wb/rad stabilizes "
-                               "the whole velocity range")
-    lo, hi = k / 2.0, k
-    if worst(lo) < -margin:
-        lo = 0.0
-    while hi - lo > rel_tol * hi:
-        mid = 0.5 * (lo + hi)
-        if worst(mid) < -margin:
-            hi = mid
-        else:
-            lo = mid
-    return hi
+    if lo_end is None:
+        a = grid[j - 1] if j > 0 else 0.0
+        k_min = bisect(a, grid[j], False)[1]
+    else:
+        k_min = 0.0
+    jj = j
+    while jj + 1 < len(grid) and flags[jj + 1]:
+        jj += 1
+    k_max = np.inf if jj + 1 == len(grid) else bisect(grid[jj], grid[jj + 1], True)[0]
+    return float(k_min), float(k_max)
+
+
+def minimal_gain(system, v_values=None, **kw) -> float:
+    """Smallest anti-phase gain k ≥ 0 such that max Re λ_cl < 0 at every
+    velocity of ``v_values`` (see :func:`gain_window`; bisection on k)."""
+    return gain_window(system, v_values, **kw)[0]

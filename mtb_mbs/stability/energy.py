@@ -80,15 +80,21 @@ def energy_linear_mode(system, v_v: float, eig: EigenResult | None = None, *,
 
 def energy_sweep(system, sweep, *, amplitude: float = 1e-3, coord: int = 0) -> dict:
     """ΔE_P split over a :class:`~mtb_mbs.stability.hopf.SweepResult`:
-    {mechanism: (n,) J} plus "total"."""
+    {mechanism: (n,) J} plus "total" (NaN where no oscillatory mode exists,
+    e.g. overdamped by lateral friction at very low velocity)."""
     from mtb_mbs.stability.eigen import eigen_of_jacobian, system_jacobian
     rows = []
     for v, x0 in zip(sweep.v_v, sweep.x0):
         e = eigen_of_jacobian(system_jacobian(system, x0, v), v, x0)
-        rows.append(energy_linear_mode(system, v, e, amplitude=amplitude, coord=coord))
-    keys = list(rows[0].terms)
-    out = {k: np.array([r.terms[k] for r in rows]) for k in keys}
-    out["total"] = np.array([r.total for r in rows])
+        rows.append(None if e.crit is None else
+                    energy_linear_mode(system, v, e, amplitude=amplitude, coord=coord))
+    ok = [r for r in rows if r is not None]
+    if not ok:
+        raise ValueError("no oscillatory mode anywhere in the sweep: ΔE_P undefined")
+    keys = list(ok[0].terms)
+    nan = float("nan")
+    out = {k: np.array([nan if r is None else r.terms[k] for r in rows]) for k in keys}
+    out["total"] = np.array([nan if r is None else r.total for r in rows])
     return out
 
 

@@ -75,8 +75,8 @@ def limit_cycle_stats(system, sim: SimResult, *, coord: int = 0,
     """Statistics over the last ``tail`` fraction of the simulation:
     amplitude (half peak-to-peak of ``coord``), mean and quasi-steady total
     attraction force [N], stick share (max over contact points of the share
-    of time with |v_r| < 2 ε_v), growth indicator (amplitude of the last vs.
-    the previous tail)."""
+    of time with |v_r| < 2 ε_v), the smallest sliding speed |v_r| reached, and
+    a growth indicator (amplitude of the last vs. the previous tail)."""
     if not 0 < tail <= 0.5:
         raise ValueError(f"tail = {tail}: allowed (0, 0.5]")
     n = len(sim.t)
@@ -93,4 +93,5 @@ def limit_cycle_stats(system, sim: SimResult, *, coord: int = 0,
         "mean_attraction_N": float(np.mean(obs["F_z_total"])),
         "steady_attraction_N": float(obs0["F_z_total"][0]),
         "stick_share": float(np.max(np.mean(stick, axis=0))),
+        "min_slip_speed_m_s": float(np.min(np.abs(obs["v_slip"]))),
     }

@@ -1,0 +1,214 @@
+"""`mtb-mbs stability`: linear stability of the reduced models over a
+quasi-static braking manoeuvre (thesis §3.3-3.5, MODEL §7-8).
+
+Prints per velocity the largest real part of the eigenvalues and its
+frequency, the Hopf points (velocity, frequency) and the effective energy
+input per period ΔE_P split by mechanism (thesis Eq. 5, for a critical-mode
+amplitude of 1 mrad); ``--json`` prints the same as JSON (keys v_kmh,
+max_real, freq_hz, crit_real, crit_freq_hz, hopf, energy, ...); ``-o DIR``
+writes stability.json and PNG plots.
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+KMH = 1.0 / 3.6
+
+
+def register(subparsers) -> None:
+    from mtb_mbs.reduced import MODELS
+    from mtb_mbs.stability.control import STRATEGIES
+
+    s = subparsers.add_parser("stability", help="eigenvalues, Hopf points and energy split of a "
+                              "reduced model over velocity")
+    s.add_argument("--model", choices=MODELS, default="minimal")
+    s.add_argument("--friction", metavar="NAME", help="friction characteristic (e.g. dry, high, "
+                   "steep1, steep2, rational-dry)")
+    s.add_argument("--control", choices=STRATEGIES, default="none",
+                   help="supply-voltage state feedback (quarter models only)")
+    s.add_argument("--gain", type=float, metavar="K", help="anti-phase gain k = φ̂/α̂ in Wb/rad "
+                   "(>= 0; default: 1.05 × the minimal stabilizing gain)")
+    s.add_argument("--scenario", metavar="FILE", help="scenario TOML whose [params] override the reference set")
+    s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="parameter override, e.g. damping.modal_damping_ratio=0.002 (repeatable)")
+    s.add_argument("--no-lateral-friction", action="store_true", help="frame/corner: x friction only")
+    s.add_argument("--no-structural-damping", action="store_true", help="no structural damping")
+    s.add_argument("--v-max-kmh", type=float, default=150.0)
+    s.add_argument("--v-min-kmh", type=float, default=0.5)
+    s.add_argument("--n", type=int, default=150, help="number of velocities")
+    s.add_argument("--json", action="store_true")
+    s.add_argument("-o", "--output", metavar="DIR", help="write stability.json and PNG plots here")
+    s.set_defaults(func=cmd_stability)
+
+
+def _value(text: str):
+    t = text.strip()
+    if t.lower() in ("true", "false"):
+        return t.lower() == "true"
+    try:
+        return int(t)
+    except ValueError:
+        pass
+    try:
+        return float(t)
+    except ValueError:
+        return t
+
+
+def parse_overrides(items) -> dict:
+    from mtb_mbs.params import ParameterError
+    out = {}
+    for it in items:
+        if "=" not in it:
+            raise ParameterError(f"--set {it!r}: expected KEY=VALUE")
+        k, v = it.split("=", 1)
+        out[k.strip()] = _value(v)
+    return out
+
+
+def analyse(model_name: str, params, *, control: str = "none", gain: float | None = None,
+            v_max_kmh: float = 150.0, v_min_kmh: float = 0.5, n: int = 150,
+            model_options: dict | None = None) -> dict:
+    """The whole analysis as a JSON-able dict (also used by docs/make_figures.py)."""
+    from mtb_mbs.reduced import make_model
+    from mtb_mbs.stability import energy_linear_mode, find_hopf_points, velocity_grid_kmh
+    from mtb_mbs.stability.control import (ControlError, check_control, closed_loop_jacobian,
+                                           closed_loop_sweep, feedback_gain, linearize,
+                                           minimal_gain)
+    from mtb_mbs.stability.eigen import eigen_of_jacobian, system_jacobian
+
+    check_control(control, gain if control == "anti-phase" else (None if gain is None else gain))
+    model = make_model(model_name, params, **(model_options or {}))
+    if control != "none" and model.flux_index is None:
+        raise ControlError(f"--control {control}: active control (thesis §3.4) is defined for the "
+                           "quarter models 'minimal' and 'corner', not for model 'frame'")
+    v = velocity_grid_kmh(v_max_kmh, v_min_kmh, n) * KMH
+    out = {"model": model_name, "description": model.describe(), "control": control}
+    k = 0.0
+    if control == "anti-phase":
+        k_min = minimal_gain(model, v)
+        out["k_min_Wb_per_rad"] = k_min
+        k = 1.05 * k_min if gain is None else float(gain)
+        out["gain_Wb_per_rad"] = k
+    sweep = closed_loop_sweep(model, v, control, k) if control != "none" else None
+    if sweep is None:
+        from mtb_mbs.stability import velocity_sweep
+        sweep = velocity_sweep(model, v)
+    jac = None
+    if control != "none":
+        def jac(x0, vv):
+            lin = linearize(model, vv, x0)
+            return closed_loop_jacobian(lin, feedback_gain(lin, control, k))
+    hopf = find_hopf_points(model, sweep, jacobian=jac)
+    energy = {}
+    rows = []
+    for vv, x0 in zip(sweep.v_v, sweep.x0):
+        J = system_jacobian(model, x0, vv) if jac is None else jac(x0, vv)
+        e = eigen_of_jacobian(J, vv, x0)
+        rows.append(None if e.crit is None else energy_linear_mode(model, vv, e))
+    keys = next((list(r.terms) for r in rows if r is not None), [])
+    for key in keys:
+        energy[key] = [None if r is None else r.terms[key] for r in rows]
+    energy["total"] = [None if r is None else r.total for r in rows]
+    out.update({
+        "v_kmh": sweep.v_kmh.tolist(), "max_real": sweep.max_real.tolist(),
+        "freq_hz": sweep.freq_hz.tolist(),
+        "crit_real": [None if not np.isfinite(x) else float(x) for x in sweep.crit_real],
+        "crit_freq_hz": [None if not np.isfinite(x) else float(x) for x in sweep.crit_freq_hz],
+        "hopf": [h.as_dict() for h in hopf], "energy": energy,
+        "energy_amplitude_rad": 1e-3,
+        "unstable_everywhere": bool(np.all(sweep.max_real > 0)),
+    })
+    return out
+
+
+def plot(result: dict, out_dir: Path) -> list[Path]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    name = result["model"] + ("" if result["control"] == "none" else "_" + result["control"])
+    v = np.array(result["v_kmh"])
+    nanify = lambda a: np.array([np.nan if x is None else x for x in a], float)  # noqa: E731
+    fig, ax = plt.subplots(2, 1, sharex=True, figsize=(7, 6))
+    ax[0].plot(v, result["max_real"], label="max Re λ")
+    ax[0].plot(v, nanify(result["crit_real"]), "--", label="Re λ critical pair")
+    ax[0].axhline(0, color="k", lw=0.8)
+    for h in result["hopf"]:
+        for a in ax:
+            a.axvline(h["v_kmh"], color="r", lw=0.8, ls=":")
+    ax[0].set_ylabel("Re λ [1/s]")
+    ax[0].legend()
+    ax[0].set_title(f"{result['model']} model, friction {result['description'].get('friction')}, "
+                    f"control {result['control']}")
+    ax[1].plot(v, nanify(result["crit_freq_hz"]))
+    ax[1].set_ylabel("frequency critical pair [Hz]")
+    ax[1].set_xlabel("v_v [km/h]")
+    p1 = out_dir / f"stability_{name}.png"
+    fig.tight_layout(); fig.savefig(p1, dpi=110); plt.close(fig)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for k, vals in result["energy"].items():
+        ax.plot(v, nanify(vals), lw=2.0 if k == "total" else 1.2, label=k)
+    ax.axhline(0, color="k", lw=0.8)
+    for h in result["hopf"]:
+        ax.axvline(h["v_kmh"], color="r", lw=0.8, ls=":")
+    ax.set_xlabel("v_v [km/h]")
+    ax.set_ylabel(f"ΔE_P per period [J] (amplitude {result['energy_amplitude_rad'] * 1e3:g} mrad)")
+    ax.legend(fontsize=8)
+    p2 = out_dir / f"energy_{name}.png"
+    fig.tight_layout(); fig.savefig(p2, dpi=110); plt.close(fig)
+    return [p1, p2]
+
+
+def cmd_stability(args) -> int:
+    from mtb_mbs.params import load_params
+
+    overrides = parse_overrides(args.set)
+    if args.friction:
+        overrides["friction.characteristic"] = args.friction
+    p = load_params(args.scenario, overrides=overrides or None,
+                    section="params" if args.scenario else None)
+    opts = {}
+    if args.no_structural_damping:
+        opts["structural_damping"] = False
+    if args.no_lateral_friction:
+        if args.model == "minimal":
+            print("mtb-mbs stability: note: the minimal model has x friction only", file=sys.stderr)
+        else:
+            opts["lateral_friction"] = False
+    res = analyse(args.model, p, control=args.control, gain=args.gain, v_max_kmh=args.v_max_kmh,
+                  v_min_kmh=args.v_min_kmh, n=args.n, model_options=opts)
+    if args.output:
+        d = Path(args.output)
+        d.mkdir(parents=True, exist_ok=True)
+        (d / "stability.json").write_text(json.dumps(res, indent=1))
+        res["plots"] = [str(x) for x in plot(res, d)]
+    if args.json:
+        print(json.dumps(res, indent=1))
+        return 0
+    print(f"# {args.model} model, friction {p.friction.characteristic}, control {args.control}"
+          + (f", k = {res['gain_Wb_per_rad']:.4g} Wb/rad (k_min = {res['k_min_Wb_per_rad']:.4g})"
+             if args.control == "anti-phase" else ""))
+    keys = list(res["energy"])
+    print(f"{'v_kmh':>8} {'max_Re_1/s':>11} {'freq_Hz':>8} {'critRe_1/s':>11} {'critf_Hz':>8}  "
+          + " ".join(f"{k[:14]:>14}" for k in keys) + "   (ΔE_P [J] at 1 mrad)")
+    for i, vv in enumerate(res["v_kmh"]):
+        cr = res["crit_real"][i]; cf = res["crit_freq_hz"][i]
+        es = " ".join(f"{'nan' if res['energy'][k][i] is None else format(res['energy'][k][i], '.3e'):>14}"
+                      for k in keys)
+        print(f"{vv:8.2f} {res['max_real'][i]:11.4f} {res['freq_hz'][i]:8.3f} "
+              f"{'nan' if cr is None else format(cr, '.4f'):>11} {'nan' if cf is None else format(cf, '.3f'):>8}  {es}")
+    if res["hopf"]:
+        print("# Hopf points: " + "; ".join(f"{h['v_kmh']:.2f} km/h, {h['freq_hz']:.2f} Hz ({h['kind']})"
+                                            for h in res["hopf"]))
+    else:
+        print("# Hopf points: none in the range"
+              + (" (unstable at every velocity)" if res["unstable_everywhere"] else ""))
+    if args.output:
+        print("# wrote " + ", ".join(res["plots"]))
+    return 0

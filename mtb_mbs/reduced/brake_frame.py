@@ -1,0 +1,161 @@
+"""Brake frame model (Paper D; thesis §3.2 Fig. 6, Eq. 2, 13; MODEL §6).
+
+Four corner magnets, each yawing by β_k about its pivot (the instantaneous
+centres of the frame's second asymmetric mode, ``geometry.modal.mode_pivots``):
+q = T β (``geometry.frame_fe.pivot_transform``).  Coupled by the influence
+coefficients of the elastic frame (pads included):
+
+    I β̈ + D β̇ + δ_ψψ⁻¹ β = M(β, β̇, φ, v_v),   M = Tᵀ Q(q = Tβ, q̇ = Tβ̇, φ),
+    I = Tᵀ M_q T,  δ_ψψ = (Tᵀ (K_f + K_pad) T)⁻¹ (``yaw_influence_block``),
+    D = Tᵀ (b K_f + D_pad) T (structural damping, MODEL §2; switchable),
+
+one fictitious contact point per magnet (``reduced.common.one_contact``), the
+four fluxes from the shared full circuit (branches 14, 23; ``model_core``).
+State x = (β_1..4, β̇_1..4, φ_1..4) ∈ R¹² (thesis Eq. 13).
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from electromagnetics.circuit import full_circuit_rates
+from geometry.frame_fe import pivot_transform, yaw_influence_block
+from geometry.modal import mass_matrix
+
+from mtb_mbs import model_core as mc
+from mtb_mbs.reduced.common import (check_velocity, frame_mode_data, one_contact,
+                                    power_split, resolve_params)
+from mtb_mbs.stability.steady import quasi_steady_state
+
+
+class BrakeFrameModel:
+    """See module docstring.  ``rhs`` is vectorized: x (12,) or (12, N)."""
+
+    n_mech = 4
+    flux_index = None          # four fluxes: quarter-model control does not apply
+    vectorized = True
+    name = "frame"
+    state_names = tuple([f"beta{k}_rad" for k in range(1, 5)] +
+                        [f"betadot{k}_rad_s" for k in range(1, 5)] +
+                        [f"phi{k}_Wb" for k in range(1, 5)])
+
+    def __init__(self, params=None, *, lateral_friction: bool = True,
+                 structural_damping: bool = True, motional_eddy: bool = False,
+                 contact_xi_m: float | None = None, mode=None):
+        p = resolve_params(params)
+        self.params = p
+        self.mode = frame_mode_data(p) if mode is None else mode
+        piv = self.mode.pivots
+        cs = one_contact(p, float(np.mean(piv[:, 0])), motional_eddy=motional_eddy,
+                         contact_xi_m=contact_xi_m)
+        self.core = mc.core_from_params(p, kinematics="linear", circuit="full",
+                                        lateral_friction=lateral_friction, contacts=cs)
+        # the same core evaluated row-wise for many states at once (forces only)
+        self._core_rows = replace(self.core, circuit="quarter")
+        fmat = self.mode.matrices
+        self.T = pivot_transform(piv)                                   # (12, 4)
+        self.I = self.T.T @ mass_matrix(p.frame) @ self.T              # (4, 4)
+        self.delta = yaw_influence_block(fmat.K_f + fmat.K_pad, piv)   # (4, 4)
+        self.K = np.linalg.inv(self.delta)
+        self.K = 0.5 * (self.K + self.K.T)
+        self.D = self.T.T @ fmat.D @ self.T if structural_damping else np.zeros((4, 4))
+        self.I_inv = np.linalg.inv(self.I)
+        self.u_B0_V = float(p.supply.u_B_V)
+        self.eps_v_m_per_s = float(self.core.eps_v_m_per_s)
+        phi0 = mc.steady_flux(self.core, np.zeros((4, 3)), 1.0, self.u_B0_V)
+        self._phi_ref = np.asarray(phi0, float)
+        w = 2 * np.pi * self.mode.f_hz
+        self.x_scale = np.concatenate([np.full(4, 1e-3), np.full(4, w * 1e-3), np.abs(phi0)])
+
+    # -- physics map -------------------------------------------------------
+    def _forces(self, X, v_v, u_B):
+        """Contact/magnetic evaluation for states X (12, N): returns CoreEval
+        with rows (N·4) and R_eff (N, 4)."""
+        N = X.shape[1]
+        beta, betad, phi = X[0:4], X[4:8], X[8:12]
+        q = (self.T @ beta).T.reshape(N * 4, 3)
+        qd = (self.T @ betad).T.reshape(N * 4, 3)
+        ev = mc.evaluate(self._core_rows, q, qd, phi.T.reshape(-1), v_v, u_B)
+        return ev
+
+    def evaluate(self, X, v_v, u_B=None):
+        """model_core.evaluate of the full circuit for one state (12,)."""
+        x = np.asarray(X, float).reshape(12)
+        q = (self.T @ x[0:4]).reshape(4, 3)
+        qd = (self.T @ x[4:8]).reshape(4, 3)
+        return mc.evaluate(self.core, q, qd, x[8:12], v_v,
+                           self.u_B0_V if u_B is None else u_B)
+
+    def rhs(self, t, x, v_v, u_B=None):
+        """ẋ = (β̇, I⁻¹(M − D β̇ − δ⁻¹ β), φ̇)."""
+        x = np.asarray(x, dtype=float)
+        X = x.reshape(12, -1)
+        N = X.shape[1]
+        u = self.u_B0_V if u_B is None else u_B
+        ev = self._forces(X, v_v, u)
+        Q = ev.Q.reshape(N, 12).T                                   # (12, N)
+        M = self.T.T @ Q                                            # (4, N)
+        acc = self.I_inv @ (M - self.D @ X[4:8] - self.K @ X[0:4])
+        phidot, _ = full_circuit_rates(X[8:12].T, ev.R_eff.reshape(N, 4), u,
+                                       self.core.magnet, self.core.supply)
+        out = np.concatenate([X[4:8], acc, phidot.T], axis=0)
+        return out.reshape(x.shape)
+
+    def steady_state(self, v_v, x_guess=None):
+        v = check_velocity(v_v)
+        if x_guess is None:
+            x_guess = np.concatenate([np.zeros(8), self._phi_ref])
+        return quasi_steady_state(self, v, x_guess)
+
+    def steady_cached(self, v_v):
+        cache = self.__dict__.setdefault("_x0_cache", {})
+        key = float(v_v)
+        if key not in cache:
+            if len(cache) > 256:
+                cache.clear()
+            cache[key] = self.steady_state(key)
+        return cache[key]
+
+    # -- analysis hooks ------------------------------------------------------
+    def power_terms(self, X, v_v):
+        """Mechanical power split (thesis Eq. 4/5) for states X (N, 12),
+        summed over the four corners."""
+        X = np.atleast_2d(X)
+        N = X.shape[0]
+        ev = self._forces(X.T, v_v, self.u_B0_V)
+        ev0 = self._forces(self.steady_cached(v_v)[:, None], v_v, self.u_B0_V)
+        ev0 = _tile_rows(ev0, N)
+        P = power_split(self._core_rows, ev, ev0)
+        out = {k: v.reshape(N, 4).sum(axis=1) for k, v in P.items()}
+        bd = X[:, 4:8]
+        out["structural_damping"] = -np.einsum("ni,ij,nj->n", bd, self.D, bd)
+        return out
+
+    def observables(self, X, v_v):
+        X = np.atleast_2d(X)
+        N = X.shape[0]
+        ev = self._forces(X.T, v_v, self.u_B0_V)
+        return {"F_z_total": ev.F_z.sum(axis=-1).reshape(N, 4).sum(axis=1),
+                "v_slip": np.linalg.norm(ev.v_r, axis=-1).reshape(N, -1)}
+
+    def describe(self) -> dict:
+        return {"model": self.name, "pivots_xi_eta_m": self.mode.pivots.tolist(),
+                "mode_hz": self.mode.f_hz, "mode_label": self.mode.label,
+                "contact_xi_m": float(self.core.contacts.xi_m[0]),
+                "I_kgm2": np.diag(self.I).tolist(), "delta_rad_per_Nm": self.delta.tolist(),
+                "lateral_friction": self.core.lateral_friction,
+                "structural_damping": bool(np.any(self.D)),
+                "friction": self.params.friction.characteristic}
+
+
+def _tile_rows(ev: mc.CoreEval, N: int) -> mc.CoreEval:
+    """Repeat the 4 rows of a single-state evaluation for N states."""
+    def t(a):
+        a = np.asarray(a)
+        if a.ndim >= 1 and a.shape[0] == 4:
+            return np.tile(a, (N,) + (1,) * (a.ndim - 1))
+        return a
+    return mc.CoreEval(*[t(getattr(ev, f)) for f in
+                         ("dy", "gap", "R", "R_eff", "phi_e", "F_z", "F_y", "F_N", "u_dot",
+                          "v_r", "F_R", "F_point", "Q", "phidot", "i", "P_contact")])

@@ -1,0 +1,302 @@
+"""Shared parts of the reduced models (MODEL §6): parameters of the yaw-only
+mechanics derived from the frame, and the quarter-model core.
+
+The reduced models are thin maps onto the shared physics: the corner
+coordinates are q = T β (yaw β about a pivot P, ``geometry.frame_fe.
+pivot_transform``: x = η_P β, y = −ξ_P β, ψ = β); all contact, magnetic,
+friction and circuit quantities come from ``mtb_mbs.model_core.evaluate``
+(linear kinematics); the generalized force is Q_β = Tᵀ Q, the inertia
+I = Tᵀ M T, the stiffness from the influence coefficients (brake frame model)
+or from the frame mode (quarter models, below).
+
+Quarter models (minimal, corner), derivation of c_T and d_T (see
+docs/model_reduced.md):
+* pivot O = instantaneous centre of rotation of corner 1 (front left) in the
+  frame's second asymmetric in-plane mode with the magnets attracted
+  (``geometry.modal.mode_pivots``, K_extra = magnetic lateral stiffness);
+* I_P = m (ξ_P² + η_P²) + I_zz (= tᵀ M t, t the pivot map of the corner);
+* c_T = I_P ω_f² − k_mag,P: the quarter model's undamped frequency with its
+  own magnetic lateral stiffness about the pivot k_mag,P = tᵀ K_mag t equals
+  the frame mode ω_f = 2π f_f;
+* d_T = 2 ζ I_P ω_f with ζ = damping.modal_damping_ratio.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from geometry.frame_fe import pivot_transform
+from geometry.modal import mode_pivots
+
+from mtb_mbs import model_core as mc
+from mtb_mbs.friction import friction_force, friction_force_x
+from mtb_mbs.params import BrakeParams, ParameterError, load_params
+from mtb_mbs.stability.steady import quasi_steady_state
+
+KMH = 1.0 / 3.6
+MODELS = ("minimal", "frame", "corner")
+
+
+class ModelError(ValueError):
+    """Unknown reduced model or invalid model option."""
+
+
+def check_velocity(v_v) -> float:
+    v = float(v_v)
+    if not np.isfinite(v) or v <= 0.0:
+        raise ValueError(f"v_v = {v_v!r} m/s: the reduced models need a vehicle velocity > 0 "
+                         "(allowed range (0, inf); the quasi-steady state is undefined at standstill)")
+    return v
+
+
+@dataclass(frozen=True)
+class FrameModeData:
+    """The frame mode the reduced models are tuned to."""
+    index: int
+    f_hz: float
+    pivots: np.ndarray       # (4, 2) (ξ_P, η_P) per corner
+    label: str
+    matrices: object         # mtb_mbs.derived.FrameMatrices
+
+
+def frame_mode_data(p: BrakeParams) -> FrameModeData:
+    """Second asymmetric in-plane mode with the magnets attracted (MODEL §9)
+    and its pivots (``geometry.modal.mode_pivots``)."""
+    from mtb_mbs.derived import attracted_modes, frame_matrices
+    fm = frame_matrices(p)
+    modes = attracted_modes(p)
+    i = int(modes.second_asymmetric())
+    piv = mode_pivots(modes, i)
+    if not np.all(np.isfinite(piv)):
+        raise ModelError(f"frame mode {i} ({modes.labels[i]}) has a corner without yaw: "
+                         "no pivot for the yaw-only reduced models")
+    return FrameModeData(index=i, f_hz=float(modes.freq_hz[i]), pivots=piv,
+                         label=modes.labels[i], matrices=fm)
+
+
+def one_contact(p: BrakeParams, pivot_xi_m: float | None = None, *,
+                motional_eddy: bool = False, contact_xi_m: float | None = None) -> mc.ContactSet:
+    """All brake elements of a magnet condensed into one fictitious contact
+    point C (areas, iron reluctances, preloads combined by
+    ``ContactSet.condensed``; η_C = area centroid).
+
+    Longitudinal position [choice, docs/model_reduced.md]: ξ_C = ξ_P + r_g,
+    r_g = sqrt(Σ A_e (ξ_e − ξ_P)² / Σ A_e) the radius of gyration of the pole
+    area about the pivot (front side).  Then the one-point magnet has the
+    distributed magnet's magnetic yaw stiffness about P (Σ k_e l_x,e²) and
+    its first-order air-gap modulation under yaw (Σ A_e s'(Δy_e) l_x,e); the
+    area centroid would lose both when the pivot lies on the centre line.
+    ``pivot_xi_m=None`` or ``contact_xi_m`` given: C at the centroid / at
+    ``contact_xi_m``.  Without ``motional_eddy`` the motional weight is 0
+    (minimal and brake frame model, Papers B-D: transformer eddy currents only).
+    """
+    cs = mc.contacts_from_params(p)
+    one = cs.condensed([list(range(cs.n))])
+    if contact_xi_m is not None:
+        one = replace(one, xi_m=np.array([float(contact_xi_m)]))
+    elif pivot_xi_m is not None and np.isfinite(pivot_xi_m):
+        A = cs.area_m2
+        r_g = float(np.sqrt(np.sum(A * (cs.xi_m - pivot_xi_m) ** 2) / A.sum()))
+        one = replace(one, xi_m=np.array([pivot_xi_m + r_g]))
+    if not motional_eddy:
+        one = replace(one, w_motional=np.zeros(1))
+    return one
+
+
+def corner_contacts(p: BrakeParams) -> mc.ContactSet:
+    """Front endpiece, the intermediate elements condensed into one branch,
+    rear endpiece (Paper E, thesis Fig. 7), in this order."""
+    cs = mc.contacts_from_params(p)
+    n = cs.n
+    if n < 3:
+        raise ModelError(f"elements.n_e = {n}: the corner model needs >= 3 elements")
+    return cs.condensed([[0], list(range(1, n - 1)), [n - 1]])
+
+
+@dataclass(frozen=True)
+class QuarterMechanics:
+    """Yaw about pivot O of one corner (minimal / corner model)."""
+    corner: int
+    pivot_xi_m: float
+    pivot_eta_m: float
+    t: np.ndarray            # (3,) q = t α
+    I_P_kgm2: float
+    c_T_Nm_per_rad: float
+    d_T_Nms_per_rad: float
+    k_mag_Nm_per_rad: float  # magnetic lateral stiffness about O (from model_core)
+    f_mode_hz: float
+    zeta: float
+
+
+def quarter_mechanics(p: BrakeParams, core: mc.CoreModel, corner: int = 0,
+                      mode: FrameModeData | None = None) -> QuarterMechanics:
+    """Pivot, inertia, c_T and d_T of a quarter model (module docstring)."""
+    mode = frame_mode_data(p) if mode is None else mode
+    piv = mode.pivots[corner]
+    T = pivot_transform(mode.pivots)
+    t = T[3 * corner:3 * corner + 3, corner].copy()
+    m, I = p.frame.magnet_mass_kg, p.frame.magnet_yaw_inertia_kgm2
+    I_P = float(t @ np.diag([m, m, I]) @ t)
+    q0 = np.zeros((1, 3))
+    phi0 = mc.steady_flux(core, q0, 1e-9, p.supply.u_B_V)
+    K_mag = mc.magnetic_lateral_stiffness(core, phi0)
+    k_mag = float(t @ K_mag @ t)
+    w = 2 * np.pi * mode.f_hz
+    c_T = I_P * w * w - k_mag
+    if c_T <= 0:
+        raise ParameterError(f"quarter model: the magnetic lateral stiffness about the pivot "
+                             f"({k_mag:.3g} N m/rad) exceeds I_P ω² = {I_P * w * w:.3g} N m/rad; "
+                             "c_T would be <= 0")
+    zeta = float(p.damping.modal_damping_ratio)
+    return QuarterMechanics(corner=corner, pivot_xi_m=float(piv[0]), pivot_eta_m=float(piv[1]),
+                            t=t, I_P_kgm2=I_P, c_T_Nm_per_rad=float(c_T),
+                            d_T_Nms_per_rad=float(2 * zeta * I_P * w), k_mag_Nm_per_rad=k_mag,
+                            f_mode_hz=mode.f_hz, zeta=zeta)
+
+
+def resolve_params(params) -> BrakeParams:
+    if params is None:
+        return load_params()
+    if not isinstance(params, BrakeParams):
+        raise ParameterError(f"params = {params!r}: must be a BrakeParams (mtb_mbs.params.load_params())")
+    return params
+
+
+def friction_at(core: mc.CoreModel, v_r, F_N):
+    """F_R(v_r, F_N) with the core's law (x-only when lateral friction is off)."""
+    if not core.friction_on:
+        return np.zeros_like(v_r)
+    if core.lateral_friction:
+        return friction_force(v_r, F_N, core.law, core.eps_v_m_per_s)
+    F = np.zeros_like(v_r)
+    F[..., 0] = friction_force_x(v_r[..., 0], F_N, core.law, core.eps_v_m_per_s)
+    return F
+
+
+def power_split(core: mc.CoreModel, ev: mc.CoreEval, ev0: mc.CoreEval):
+    """Mechanical power of the contact and magnetic forces (thesis Eq. 4)
+    split by mechanism (thesis Eq. 5), per state row (sums over magnets and
+    contacts; leading axis = rows).
+
+    F_R(v_r, F_N) = F_R(v_r, F_N0) + [F_R(v_r, F_N) − F_R(v_r, F_N0)]:
+    * "falling_friction": [F_R,x(v_r, F_N0) − F_R0,x] u̇_x (velocity dependence
+      of friction at the quasi-steady normal force),
+    * "lateral_friction": F_R,y(v_r, F_N0) u̇_y (only with lateral friction),
+    * "em_coupling": [F_R(v_r, F_N) − F_R(v_r, F_N0)]·u̇ (the fluctuating
+      magnetic normal force times friction, K_EM,1),
+    * "self_centring": (F_y − F_y0) u̇_y (lateral magnetic force, K_EM,2;
+      its pure stiffness part does no net work over a period).
+    Constant parts (F_R0, F_y0) are subtracted: their work over a closed
+    period is zero (∮u̇ dt = 0), so the period integrals are exact.
+    """
+    u = ev.u_dot
+    F_N0 = np.broadcast_to(ev0.F_N, ev.F_N.shape)
+    F_v = friction_at(core, ev.v_r, F_N0)
+    F_R0 = ev0.F_R
+    out = {
+        "falling_friction": np.sum((F_v[..., 0] - F_R0[..., 0]) * u[..., 0], axis=-1),
+        "em_coupling": np.sum(np.sum((ev.F_R - F_v) * u, axis=-1), axis=-1),
+        "self_centring": np.sum((ev.F_y - ev0.F_y) * u[..., 1], axis=-1),
+    }
+    if core.lateral_friction:
+        out["lateral_friction"] = np.sum((F_v[..., 1] - F_R0[..., 1]) * u[..., 1], axis=-1)
+    return out
+
+
+class QuarterModel:
+    """One corner magnet yawing about pivot O (minimal and corner model).
+
+    State x = (α, α̇, φ):
+        I_P α̈ = tᵀ Q(q = t α, q̇ = t α̇, φ) − c_T α − d_T α̇,
+        φ̇ = quarter-circuit rate (``model_core.evaluate``).
+    ``rhs`` is vectorized: x may be (3,) or (3, N).
+    """
+
+    n_mech = 1
+    flux_index = 2
+    vectorized = True
+    state_names = ("alpha_rad", "alphadot_rad_s", "phi_Wb")
+
+    def __init__(self, params: BrakeParams, contacts: mc.ContactSet, *,
+                 lateral_friction: bool, corner: int = 0, structural_damping: bool = True,
+                 name: str = "quarter", mode: FrameModeData | None = None):
+        self.params = params
+        self.name = name
+        self.core = mc.core_from_params(params, kinematics="linear", circuit="quarter",
+                                        lateral_friction=lateral_friction, contacts=contacts)
+        self.mech = quarter_mechanics(params, self.core, corner, mode)
+        self.I_P = self.mech.I_P_kgm2
+        self.c_T = self.mech.c_T_Nm_per_rad
+        self.d_T = self.mech.d_T_Nms_per_rad if structural_damping else 0.0
+        self.t = self.mech.t
+        self.u_B0_V = float(params.supply.u_B_V)
+        self.eps_v_m_per_s = float(self.core.eps_v_m_per_s)
+        phi0 = float(mc.steady_flux(self.core, np.zeros((1, 3)), 1.0, self.u_B0_V)[0])
+        self.x_scale = np.array([1e-3, 2 * np.pi * self.mech.f_mode_hz * 1e-3, abs(phi0)])
+        self._phi_ref = phi0
+
+    # -- physics map -------------------------------------------------------
+    def evaluate(self, X, v_v, u_B=None) -> mc.CoreEval:
+        """model_core.evaluate for states X (3, N) (one row per state)."""
+        X = np.asarray(X, dtype=float).reshape(3, -1)
+        q = X[0][:, None] * self.t[None, :]
+        qd = X[1][:, None] * self.t[None, :]
+        u = self.u_B0_V if u_B is None else u_B
+        return mc.evaluate(self.core, q, qd, X[2], v_v, u)
+
+    def rhs(self, t, x, v_v, u_B=None):
+        """ẋ = (α̇, α̈, φ̇)."""
+        x = np.asarray(x, dtype=float)
+        X = x.reshape(3, -1)
+        ev = self.evaluate(X, v_v, u_B)
+        M = ev.Q @ self.t
+        acc = (M - self.c_T * X[0] - self.d_T * X[1]) / self.I_P
+        out = np.stack([X[1], acc, ev.phidot])
+        return out.reshape(x.shape)
+
+    def steady_state(self, v_v, x_guess=None):
+        """Quasi-steady state (α0, 0, φ0) at v_v (Newton, MODEL §7)."""
+        v = check_velocity(v_v)
+        if x_guess is None:
+            x_guess = np.array([0.0, 0.0, self._phi_ref])
+        return quasi_steady_state(self, v, x_guess)
+
+    def steady_cached(self, v_v):
+        """Quasi-steady state, memoized per velocity."""
+        cache = self.__dict__.setdefault("_x0_cache", {})
+        key = float(v_v)
+        if key not in cache:
+            if len(cache) > 256:
+                cache.clear()
+            cache[key] = self.steady_state(key)
+        return cache[key]
+
+    # -- analysis hooks ------------------------------------------------------
+    def power_terms(self, X, v_v):
+        """Mechanical power split (thesis Eq. 4/5) for states X (N, 3)."""
+        X = np.atleast_2d(X)
+        ev = self.evaluate(X.T, v_v)
+        ev0 = self.evaluate(self.steady_cached(v_v)[:, None], v_v)
+        out = power_split(self.core, ev, ev0)
+        out["structural_damping"] = -self.d_T * X[:, 1] ** 2
+        return out
+
+    def observables(self, X, v_v):
+        X = np.atleast_2d(X)
+        ev = self.evaluate(X.T, v_v)
+        return {"F_z_total": ev.F_z.sum(axis=-1), "v_slip": np.linalg.norm(ev.v_r, axis=-1),
+                "F_N": ev.F_N, "phi_e": ev.phi_e}
+
+    def lever_arms(self):
+        """(l_x, l_y) of every contact point from the pivot [m], (n_c, 2)."""
+        cs = self.core.contacts
+        return np.column_stack([cs.xi_m - self.mech.pivot_xi_m, cs.eta_m - self.mech.pivot_eta_m])
+
+    def describe(self) -> dict:
+        m = self.mech
+        return {"model": self.name, "pivot_xi_eta_m": [m.pivot_xi_m, m.pivot_eta_m],
+                "lever_arms_m": self.lever_arms().tolist(), "I_P_kgm2": m.I_P_kgm2,
+                "c_T_Nm_per_rad": m.c_T_Nm_per_rad, "d_T_Nms_per_rad": self.d_T,
+                "k_mag_Nm_per_rad": m.k_mag_Nm_per_rad, "f_mode_hz": m.f_mode_hz,
+                "zeta": m.zeta, "friction": self.params.friction.characteristic}
