@@ -57,6 +57,7 @@ REQUIRED_KEYS = ("t", "q")
 FPS_RANGE = (1, 240)
 N_SEG_DEFAULT = 8
 DEFAULT_PEAK_FRACTION = 0.05   # peak amplified corner displacement / magnet length
+MIN_VISIBLE_AMPLITUDE_M = 1e-6  # default scale never amplifies less than this to the 5 % peak
 META_ID = "mtb-animation-meta"
 _ROOT = "/meshcat/mtb"
 
@@ -248,16 +249,20 @@ def beam_centerline(frame, beam: BeamSpec, poses: np.ndarray, s: np.ndarray) -> 
 
 
 def default_scale(frame, q: np.ndarray, peak_fraction: float = DEFAULT_PEAK_FRACTION) -> float:
-    """Scale so that the peak displacement of a magnet end, max |(x_k, y_k ± psi_k L/2)|, is peak_fraction·L."""
+    """Scale so that the peak displacement of a magnet end, max |(x_k, y_k ± psi_k L/2)|, is peak_fraction·L.
+
+    Peaks below MIN_VISIBLE_AMPLITUDE_M (1 µm) count as 1 µm: numerical noise of a decayed
+    vibration is not blown up to a visible motion.
+    """
     q = np.asarray(q, dtype=float)
     L = float(frame.magnet_length_m)
     ends = []
     for sgn in (1.0, -1.0):
         ends.append(np.hypot(q[..., 0], q[..., 1] + sgn * 0.5 * L * q[..., 2]))
     peak = float(np.max(ends)) if q.size else 0.0
-    if not math.isfinite(peak) or peak <= 1e-15 * L:
-        return 1.0
-    return peak_fraction * L / peak
+    if not math.isfinite(peak):
+        peak = 0.0
+    return peak_fraction * L / max(peak, MIN_VISIBLE_AMPLITUDE_M)
 
 
 # --------------------------------------------------------------------------- meshes
@@ -339,9 +344,7 @@ def _check_window(res: Results, t0, t1, fps):
         raise AnimationInputError(f"t1 = {t1!r}: must lie in the stored time range [{tmin:g}, {tmax:g}] s")
     if t0 >= t1:
         raise AnimationInputError(f"t0 = {t0!r} >= t1 = {t1!r}: the time window must have t0 < t1")
-    n = int(round((t1 - t0) * fps))
-    if n < 1:
-        raise AnimationInputError(f"t1 - t0 = {t1 - t0:g} s at fps = {fps}: shorter than one frame")
+    n = max(1, int(round((t1 - t0) * fps)))   # a window shorter than a frame gives one frame
     return t0, t1, int(fps), n
 
 
@@ -356,6 +359,7 @@ def _interp(t_new, t, a):
 
 _STICK_RGB = np.array([0.15, 0.70, 0.25])
 _SLIP_RGB = np.array([0.90, 0.30, 0.10])
+_PLAIN_RGB = np.array([0.75, 0.35, 0.20])
 _MAGNET_RGB = 0x8090A0
 _MAGNET_OPACITY = 0.55   # see-through, so that the coloured brake elements below stay visible
 _RAIL_RGB = 0x707070
@@ -365,9 +369,16 @@ _BEAM_RGB = 0xD0A020
 def _element_colors(res: Results, frame_times, color_by):
     """(nf, 4, n_e, 3) rgb and the colour range used."""
     n_e = int(res.elements.n_e)
+    if color_by not in COLOR_MODES:
+        raise AnimationInputError(f"color_by = {color_by!r}: must be one of {list(COLOR_MODES)}")
+    missing = ("F_N" if color_by == "normal_force" and res.F_N is None else
+               "v_rel" if color_by == "stick_slip" and res.v_rel is None else
+               "params.json (eps_v)" if color_by == "stick_slip" and res.eps_v_m_per_s is None else None)
+    if missing:   # optional data absent: uniform colour rather than no animation at all
+        warnings.warn(f"color_by = {color_by!r}: '{res.path}' has no {missing}; elements drawn in one colour",
+                      stacklevel=3)
+        return np.broadcast_to(_PLAIN_RGB, (frame_times.size, 4, n_e, 3)).copy(), (0.0, 0.0)
     if color_by == "normal_force":
-        if res.F_N is None:
-            raise AnimationInputError(f"color_by = 'normal_force': '{res.path}/timeseries.npz' has no key 'F_N'")
         F = _interp(frame_times, res.t, res.F_N)
         fmax = float(np.max(F)) if F.size else 0.0
         fmax = fmax if fmax > 0 else 1.0
@@ -375,10 +386,6 @@ def _element_colors(res: Results, frame_times, color_by):
         rgb = colormaps["plasma"](np.clip(F / fmax, 0.0, 1.0))[..., :3]
         return rgb, (0.0, fmax)
     if color_by == "stick_slip":
-        if res.v_rel is None:
-            raise AnimationInputError(f"color_by = 'stick_slip': '{res.path}/timeseries.npz' has no key 'v_rel'")
-        if res.eps_v_m_per_s is None:
-            raise AnimationInputError(f"color_by = 'stick_slip': eps_v unknown (no params.json in '{res.path}')")
         idx = np.clip(np.searchsorted(res.t, frame_times), 0, res.t.size - 1)
         idx_prev = np.clip(idx - 1, 0, res.t.size - 1)
         nearer = np.where(np.abs(res.t[idx_prev] - frame_times) < np.abs(res.t[idx] - frame_times), idx_prev, idx)

@@ -164,6 +164,16 @@ def test_default_scale_peak_is_five_percent_of_magnet_length(results):
         assert d == pytest.approx(0.05 * L, rel=1e-9)
 
 
+def test_default_scale_does_not_blow_up_noise():
+    from mtb_mbs.params import load_params
+    frame = load_params().frame
+    q = np.zeros((100, 4, 3))
+    q[:, 0, 2] = 1e-15 * np.sin(np.arange(100))       # decayed vibration: numerical noise
+    assert anim.default_scale(frame, q) == pytest.approx(0.05 * frame.magnet_length_m / 1e-6)
+    q[:, 0, 2] = 1e-4 * np.sin(np.arange(100))
+    assert anim.default_scale(frame, q) == pytest.approx(0.05 / (0.5 * 1e-4 * np.max(np.abs(np.sin(np.arange(100))))))
+
+
 def test_static_offset_is_not_amplified_in_vibration_mode(tmp_path):
     """A constant corner offset (e.g. static pad deflection under braking) is shown true to size."""
     r = _write_results(tmp_path / "off", T=1.0)
@@ -317,6 +327,18 @@ def test_bad_input_errors(results, tmp_path):
         anim.export_animation(results, tmp_path / "a.html", color_by="rainbow")
     with pytest.raises(E, match="n_frames"):
         anim.contact_sheet(results, tmp_path / "c.png", n_frames=0)
+
+
+def test_missing_optional_keys_give_uniform_colour(tmp_path):
+    r = _write_results(tmp_path / "nof", T=0.5)
+    with np.load(r / "timeseries.npz") as z:
+        d = {k: z[k] for k in z.files if k not in ("F_N", "v_rel")}
+    np.savez(r / "timeseries.npz", **d)
+    for mode in anim.COLOR_MODES:
+        with pytest.warns(UserWarning, match="one colour"):
+            data = anim.build_animation(r, fps=10, color_by=mode)
+        c = np.stack(list(data.colors.values()))
+        assert np.all(c == c[0, 0])
 
 
 def test_missing_params_json_uses_defaults(tmp_path):
