@@ -803,9 +803,8 @@ def contact_sheet(results_dir, out_png=None, t0=None, t1=None, scale=None, n_fra
     the operating deflection shape at the dominant frequency (F_brake if present, else the yaws),
     the spectrum, and optionally a headless-Chromium screenshot of the 3D HTML.
     """
-    import matplotlib
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure   # no pyplot: works headless, leaves the user's backend alone
+    from matplotlib.image import imread
 
     res = load_results(results_dir)
     if isinstance(n_frames, bool) or not isinstance(n_frames, (int, np.integer)) or not 1 <= n_frames <= 12:
@@ -845,12 +844,13 @@ def contact_sheet(results_dir, out_png=None, t0=None, t1=None, scale=None, n_fra
                 h = export_animation(res.path, Path(td) / "a.html", t0=t0, t1=t1, scale=scale, color_by=color_by,
                                      amplify=amplify)
                 png = screenshot_html(h, Path(td) / "s.png", t=t0, chromium=exe)
-                shot = plt.imread(png)
+                shot = imread(png)
 
     n_extra = 2 + (shot is not None)
     ncol = min(4, n_frames + n_extra)
     nrow = int(math.ceil((n_frames + n_extra) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.6 * nrow), squeeze=False)
+    fig = Figure(figsize=(4.2 * ncol + 0.6, 3.6 * nrow), layout="constrained")
+    axes = fig.subplots(nrow, ncol, squeeze=False)
     axes = axes.ravel()
     for a in axes:
         a.set_visible(False)
@@ -903,12 +903,19 @@ def contact_sheet(results_dir, out_png=None, t0=None, t1=None, scale=None, n_fra
         ax.imshow(shot)
         ax.set_axis_off()
         ax.set_title(f"3D view at t = {t0:.3f} s", fontsize=9)
-    unit = "N" if color_by == "normal_force" else "m/s"
-    fig.suptitle(f"{res.path.name}: colour = {color_by.replace('_', ' ')} "
-                 f"[{crange[0]:.3g}, {crange[1]:.3g}] {unit}", fontsize=10)
-    fig.tight_layout()
+    if color_by == "normal_force":
+        legend = f"element colour = normal force F_N, 0 … {crange[1]:.4g} N (plasma)"
+    else:
+        legend = f"element colour: stick (green) if |v_rel| < {crange[1]:.3g} m/s, slip (red)"
+    what = "vibration about the window mean" if amplify == "vibration" else "displacement"
+    fig.suptitle(f"{res.path.name}: {what} amplified x{scale:.3g}; {legend}", fontsize=10)
+    if color_by == "normal_force" and crange[1] > 0:
+        from matplotlib import colormaps
+        from matplotlib.cm import ScalarMappable
+        from matplotlib.colors import Normalize
+        sm = ScalarMappable(norm=Normalize(0.0, crange[1]), cmap=colormaps["plasma"])
+        fig.colorbar(sm, ax=list(axes[:n_frames]), fraction=0.02, pad=0.01, label="F_N (N)")
     fig.savefig(out, dpi=dpi)
-    plt.close(fig)
     return out
 
 
