@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import exudyn as exu
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import CubicHermiteSpline
 
 from mtb_mbs import model_core as mc
 from mtb_mbs.exudyn_model import Drive, MbsModel, build_model
@@ -125,7 +125,6 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
         x0 = initial_state(model, sc) if x0 is None else np.asarray(x0, float)
         model.set_initial_state(x0[:12], x0[12:24], x0[24:])
     T = sc.manoeuvre.duration_s
-    ss = _settings(sc, 0.0, T)
     names = state_names()
 
     # scales for the blow-up check (a physically impossible state = diverged)
@@ -133,6 +132,7 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
     lim = np.concatenate([np.full(12, 0.2), np.full(12, 1e3), np.full(4, 20 * phi_ref)])
     rec_t: list[float] = []
     rec_x: list[np.ndarray] = []
+    rec_dx: list[np.ndarray] = []
     st = {"small": 0, "err": None}
     bar = None
     if progress:
@@ -149,13 +149,15 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
         qd = np.asarray(sd.GetODE2Coordinates_t(configuration=_CUR))[model.idx2]
         phi = np.asarray(sd.GetODE1Coordinates(configuration=_CUR))[model.idx1]
         x = np.concatenate([q, qd, phi])
+        if t <= rec_t[-1]:
+            return True
         if not np.all(np.isfinite(x)) or np.any(np.abs(x) > lim):
             bad = ~np.isfinite(x)
             j = int(np.argmax(bad)) if bad.any() else int(np.argmax(np.abs(x) / lim))
             st["err"] = SimulationDiverged(t, names[j], float(x[j]),
                                            "NaN/inf state" if bad.any() else "state beyond physical bounds")
             return False
-        if rec_t and t - rec_t[-1] < 10 * h_min:
+        if t - rec_t[-1] < 10 * h_min:
             st["small"] += 1
             if st["small"] > 1000:
                 dx = np.abs(x - rec_x[-1]) / lim
@@ -164,54 +166,79 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
                 return False
         else:
             st["small"] = 0
-        if rec_t and t <= rec_t[-1]:
-            return True
         rec_t.append(t)
         rec_x.append(x)
+        rec_dx.append(np.concatenate([qd, np.asarray(sd.GetODE2Coordinates_tt(configuration=_CUR))[model.idx2],
+                                      np.asarray(sd.GetODE1Coordinates_t(configuration=_CUR))[model.idx1]]))
         if bar is not None and t - last_bar[0] >= 0.02 * T:
             bar.update(t - last_bar[0])
             last_bar[0] = t
         return True
 
-    # initial row
-    q0, qd0, phi0 = model.get_state(exu.ConfigurationType.Initial)
-    rec_t.append(0.0)
-    rec_x.append(np.concatenate([q0, qd0, phi0]))
+    breaks = [0.0]
+    man = sc.manoeuvre
+    for tb in (drive.t_on_s, drive.t_off_s,
+               (man.v0_m_s - man.v_end_m_s) / man.deceleration_m_s2 if man.deceleration_m_s2 > 0 else math.inf):
+        if 0.0 < tb < T and all(abs(tb - x) > 1e-9 for x in breaks):
+            breaks.append(float(tb))
+    breaks = sorted(breaks) + [T] if model._contiguous else [0.0, T]   # beams: one segment (full state not re-set)
     model.mbs.SetPostStepUserFunction(post_step)
     solver = getattr(exu.DynamicSolverType, sc.solver.method)
     model.n_eval = 0
-    w0 = time.perf_counter()
+    segments = []   # (t (n,), x (n,28), xdot (n,28)) per smooth segment
+    q0, qd0, phi0 = model.get_state(exu.ConfigurationType.Initial)
+    x_start = np.concatenate([q0, qd0, phi0])
+    wall_solve = 0.0
+    from mtb_mbs.linearize import AssembledRHS
+
     try:
-        ok = model.mbs.SolveDynamic(ss, solverType=solver)
-    except Exception as exc:  # Exudyn raises on solver failure
-        if st["err"] is not None:
-            raise st["err"] from None
-        x = rec_x[-1]
-        j = int(np.argmax(np.abs(x) / lim))
-        raise SimulationDiverged(rec_t[-1], names[j], float(x[j]), f"solver failed: {exc}") from None
+        for a, b in zip(breaks[:-1], breaks[1:]):
+            if model._contiguous:
+                model.set_initial_state(x_start[:12], x_start[12:24], x_start[24:])
+                f0 = AssembledRHS(model)(a, x_start)
+            else:
+                f0 = np.zeros(28)
+            rec_t[:] = [a]
+            rec_x[:] = [x_start]
+            rec_dx[:] = [f0]
+            ss = _settings(sc, a, b)
+            w0 = time.perf_counter()
+            try:
+                ok = model.mbs.SolveDynamic(ss, solverType=solver)
+            except Exception as exc:  # Exudyn raises on solver failure
+                if st["err"] is not None:
+                    raise st["err"] from None
+                x = rec_x[-1]
+                j = int(np.argmax(np.abs(x) / lim))
+                raise SimulationDiverged(rec_t[-1], names[j], float(x[j]), f"solver failed: {exc}") from None
+            finally:
+                wall_solve += time.perf_counter() - w0
+            if st["err"] is not None:
+                raise st["err"]
+            if rec_t[-1] < b - 1e-9 * max(1.0, b):
+                x = rec_x[-1]
+                j = int(np.argmax(np.abs(x) / lim))
+                raise SimulationDiverged(rec_t[-1], names[j], float(x[j]), f"solver stopped early (success={ok})")
+            segments.append((np.asarray(rec_t), np.asarray(rec_x), np.asarray(rec_dx)))
+            x_start = rec_x[-1].copy()
     finally:
-        wall_solve = time.perf_counter() - w0
         if bar is not None:
-            bar.update(max(0.0, (rec_t[-1] if rec_t else 0.0) - last_bar[0]))
+            bar.update(max(0.0, T - last_bar[0]) if segments and len(segments) == len(breaks) - 1 else 0.0)
             bar.close()
         model.mbs.SetPostStepUserFunction(0)
-    if st["err"] is not None:
-        raise st["err"]
-    if rec_t[-1] < T * (1 - 1e-9) - 1e-9:
-        x = rec_x[-1]
-        j = int(np.argmax(np.abs(x) / lim))
-        raise SimulationDiverged(rec_t[-1], names[j], float(x[j]), f"solver stopped early (success={ok})")
-    tr = np.asarray(rec_t)
-    xr = np.asarray(rec_x)
+    n_steps = sum(len(sg[0]) - 1 for sg in segments)
     n_out = int(math.floor(T * sc.solver.output_rate_hz + 1e-9)) + 1
     t_out = np.linspace(0.0, (n_out - 1) / sc.solver.output_rate_hz, n_out)
-    t_out = t_out[t_out <= tr[-1] + 1e-12]
-    if len(tr) >= 4:
-        X = CubicSpline(tr, xr, axis=0)(t_out)
-    else:
-        X = np.stack([np.interp(t_out, tr, xr[:, j]) for j in range(xr.shape[1])], axis=1)
+    X = np.empty((n_out, 28))
+    for k, (ts, xs, dxs) in enumerate(segments):
+        lo, hi = ts[0], ts[-1]
+        sel = (t_out >= lo - 1e-12) & ((t_out < hi) if k < len(segments) - 1 else (t_out <= hi + 1e-12))
+        if len(ts) >= 2:
+            X[sel] = CubicHermiteSpline(ts, xs, dxs, axis=0)(np.clip(t_out[sel], lo, hi))
+        else:
+            X[sel] = xs[0]
     res = SimulationResult(scenario=sc, model=model, t=t_out, q=X[:, :12], qd=X[:, 12:24], phi=X[:, 24:],
-                           wall_solve_s=wall_solve, wall_total_s=0.0, n_steps=len(tr) - 1, n_eval=model.n_eval)
+                           wall_solve_s=wall_solve, wall_total_s=0.0, n_steps=n_steps, n_eval=model.n_eval)
     if postprocess:
         res.rows = timeseries(model, res.t, res.q, res.qd, res.phi)
     res.wall_total_s = time.perf_counter() - wall0

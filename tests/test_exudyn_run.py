@@ -1,0 +1,142 @@
+"""`mtb-mbs run`: results directory, divergence detection, atomic result files."""
+import argparse
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mtb_mbs import cli_run
+from mtb_mbs.params import params_from_dict, load_params, params_hash
+from mtb_mbs.results import NPZ_KEYS, atomic_write_bytes, csv_columns
+from mtb_mbs.scenario import SCENARIO_DIR, load_scenario
+from mtb_mbs.simulate import SimulationDiverged, run
+
+
+def _short(tmp_path, name="constant_velocity", **man):
+    text = (SCENARIO_DIR / f"{name}.toml").read_text()
+    lines = []
+    section = None
+    for line in text.splitlines():
+        s = line.strip()
+        if s.startswith("["):
+            section = s
+        key = s.split("=")[0].strip() if "=" in s else None
+        if section == "[manoeuvre]" and key in man:
+            continue
+        lines.append(line)
+        if s == "[manoeuvre]":
+            lines += [f"{k} = {v!r}" for k, v in man.items()]
+    f = tmp_path / f"{name}_short.toml"
+    f.write_text("\n".join(lines) + "\n")
+    return f
+
+
+def _cli(argv):
+    ap = argparse.ArgumentParser()
+    sub = ap.add_subparsers(dest="command", required=True)
+    cli_run.register(sub)
+    args = ap.parse_args(argv)
+    return args.func(args)
+
+
+def test_run_writes_results_directory(tmp_path):
+    sc_file = _short(tmp_path, "reference_braking", duration_s=0.3, initial_velocity_kmh=30.0)
+    out = tmp_path / "out"
+    assert _cli(["run", str(sc_file), "-o", str(out), "--no-animation", "--quiet"]) == 0
+    for f in ("timeseries.npz", "timeseries.csv", "params.json", "summary.json", "velocity.png",
+              "brake_forces.png", "currents_fluxes.png", "spectrogram.png", "normal_forces.png"):
+        assert (out / f).is_file(), f
+    assert not list(out.glob(".*.tmp"))
+    d = np.load(out / "timeseries.npz")
+    nt = d["t"].size
+    n_e = 5
+    shapes = {"t": (nt,), "v_v": (nt,), "q": (nt, 4, 3), "qd": (nt, 4, 3), "phi": (nt, 4), "i_branch": (nt, 2),
+              "F_N": (nt, 4, n_e), "F_R": (nt, 4, n_e, 2), "v_rel": (nt, 4, n_e, 2), "gap": (nt, 4, n_e),
+              "F_pad": (nt, 2), "F_brake": (nt,), "P_mech": (nt,), "E_mech": (nt,)}
+    assert set(NPZ_KEYS) <= set(d.files)
+    for k, s in shapes.items():
+        assert d[k].shape == s, k
+    assert nt == 301 and d["t"][-1] == pytest.approx(0.3)
+    # braking manoeuvre: v_v = v0 − 1.5 t
+    np.testing.assert_allclose(d["v_v"], 30 / 3.6 - 1.5 * d["t"], atol=1e-12)
+    # total brake force = sum of pads, ≈ total friction force (quasi-static), positive while braking
+    np.testing.assert_allclose(d["F_brake"], d["F_pad"].sum(axis=1))
+    F_fric = -d["F_R"][..., 0].sum(axis=(1, 2))
+    assert d["F_brake"][-1] == pytest.approx(F_fric[-1], rel=0.02)
+    assert np.all(d["F_brake"] > 0)
+    # E_mech is the running integral of P_mech
+    E = np.concatenate([[0], np.cumsum(0.5 * (d["P_mech"][1:] + d["P_mech"][:-1]) * np.diff(d["t"]))])
+    np.testing.assert_allclose(d["E_mech"], E, atol=1e-12 + 1e-9 * np.abs(E).max())
+    # sliding velocity: rail at −v_v, magnets almost at rest
+    np.testing.assert_allclose(d["v_rel"][..., 0], d["v_v"][:, None, None] * np.ones((1, 4, n_e)), atol=1e-3)
+    # csv: same data flattened
+    header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
+    names, data = csv_columns({k: d[k] for k in NPZ_KEYS})
+    assert header == names and "q_3_psi" in header and "F_R_4_5_y" in header and "F_pad_left" in header
+    csv = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(csv, data, rtol=1e-8, atol=1e-300)
+    # params.json reloads to the same parameter set
+    p = params_from_dict(json.loads((out / "params.json").read_text()))
+    assert p == load_params()
+    s = json.loads((out / "summary.json").read_text())
+    for k in ("scenario", "params_hash", "duration_s", "real_time_factor", "dominant_frequency_hz",
+              "brake_force_mean_N", "brake_force_peak_to_peak_N", "max_corner_yaw_amplitude_rad", "stick_share",
+              "vibration_onset_velocity_kmh", "vibration_decay_velocity_kmh", "energy_input_J", "vibrations_grow"):
+        assert k in s, k
+    assert s["params_hash"] == params_hash(p)
+    assert s["real_time_factor"] > 0 and s["stick_share"] == 0.0
+    assert s["brake_force_mean_N"] == pytest.approx(float(np.mean(d["F_brake"])))
+
+
+def test_activation_builds_up_flux(tmp_path):
+    """Voltage step at rest flux: flux and currents rise monotonically towards the steady state
+    (time constant of the circuit), the attraction follows φ²."""
+    sc = load_scenario(_short(tmp_path, "activation", duration_s=0.4))
+    r = run(sc, progress=False).rows
+    t, phi, i = r["t"], r["phi"], r["i_branch"]
+    on = t >= sc.manoeuvre.voltage_step_s
+    assert np.all(phi[~on] == 0) and np.all(np.abs(i[~on]) < 1e-9)
+    assert np.all(np.diff(phi[on], axis=0) >= -1e-12)
+    assert phi[-1, 0] > 0.3 * phi.max() and i[-1].min() > 0
+    Fz = r["F_N"].sum(axis=2) - load_params().preload_N
+    assert np.corrcoef(Fz[on, 0], phi[on, 0] ** 2)[0, 1] > 0.999
+
+
+def test_diverged_run_names_time_and_state(tmp_path):
+    """Explicit Euler with a step far beyond its stability limit: SimulationDiverged names the
+    simulated time and the worst state; the CLI reports it as one line and exit code 3."""
+    f = _short(tmp_path, "constant_velocity", duration_s=0.5)
+    text = f.read_text().replace('method = "DOPRI5"', 'method = "ExplicitEuler"').replace(
+        "max_step_s = 1.0e-3", "max_step_s = 5.0e-3").replace("output_rate_hz = 1000.0", "output_rate_hz = 200.0")
+    f.write_text(text)
+    with pytest.raises(SimulationDiverged) as ei:
+        run(load_scenario(f), progress=False)
+    e = ei.value
+    assert 0 < e.t < 0.5
+    assert "diverged at t = " in str(e) and e.state_name in str(e)
+    assert e.state_name.split("[")[0] in ("q", "qd", "phi")
+    assert _cli(["run", str(f), "-o", str(tmp_path / "o"), "--quiet", "--no-animation"]) == 3
+
+
+def test_atomic_write_keeps_old_file_on_failure(tmp_path, monkeypatch):
+    target = tmp_path / "summary.json"
+    atomic_write_bytes(target, b"old")
+
+    def boom(src, dst):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(os, "replace", boom)
+    with pytest.raises(OSError):
+        atomic_write_bytes(target, b"new content")
+    assert target.read_bytes() == b"old"
+    assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
+
+
+def test_bad_scenario_cli_message(tmp_path, capsys):
+    f = tmp_path / "bad.toml"
+    f.write_text("[manoeuvre]\ndeceleration_m_s2 = -2.0\n")
+    assert _cli(["run", str(f), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert str(f) in err and "deceleration_m_s2" in err and "Traceback" not in err
