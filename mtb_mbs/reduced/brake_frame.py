@@ -25,7 +25,7 @@ from geometry.modal import mass_matrix
 
 from mtb_mbs import model_core as mc
 from mtb_mbs.reduced.common import (check_velocity, frame_mode_data, one_contact,
-                                    power_split, resolve_params)
+                                    power_split, resolve_params, slip_speed)
 from mtb_mbs.stability.steady import quasi_steady_state
 
 
@@ -137,7 +137,7 @@ class BrakeFrameModel:
         N = X.shape[0]
         ev = self._forces(X.T, v_v, self.u_B0_V)
         return {"F_z_total": ev.F_z.sum(axis=-1).reshape(N, 4).sum(axis=1),
-                "v_slip": np.linalg.norm(ev.v_r, axis=-1).reshape(N, -1)}
+                "v_slip": slip_speed(self._core_rows, ev).reshape(N, -1)}
 
     def describe(self) -> dict:
         return {"model": self.name, "pivots_xi_eta_m": self.mode.pivots.tolist(),

@@ -32,7 +32,7 @@ from geometry.modal import mode_pivots
 from mtb_mbs import model_core as mc
 from mtb_mbs.friction import friction_force, friction_force_x
 from mtb_mbs.params import BrakeParams, ParameterError, load_params
-from mtb_mbs.stability.steady import quasi_steady_state
+from mtb_mbs.stability.steady import VelocityError, quasi_steady_state
 
 KMH = 1.0 / 3.6
 MODELS = ("minimal", "frame", "corner")
@@ -45,7 +45,7 @@ class ModelError(ValueError):
 def check_velocity(v_v) -> float:
     v = float(v_v)
     if not np.isfinite(v) or v <= 0.0:
-        raise ValueError(f"v_v = {v_v!r} m/s: the reduced models need a vehicle velocity > 0 "
+        raise VelocityError(f"v_v = {v_v!r} m/s: the reduced models need a vehicle velocity > 0 "
                          "(allowed range (0, inf); the quasi-steady state is undefined at standstill)")
     return v
 
@@ -174,6 +174,14 @@ def friction_at(core: mc.CoreModel, v_r, F_N):
     return F
 
 
+def slip_speed(core: mc.CoreModel, ev: mc.CoreEval):
+    """Sliding speed the friction law sees: |v_r| (in-plane friction) or
+    |v_r,x| (x-only friction of the minimal model), (rows, n_c)."""
+    if core.lateral_friction:
+        return np.linalg.norm(ev.v_r, axis=-1)
+    return np.abs(ev.v_r[..., 0])
+
+
 def power_split(core: mc.CoreModel, ev: mc.CoreEval, ev0: mc.CoreEval):
     """Mechanical power of the contact and magnetic forces (thesis Eq. 4)
     split by mechanism (thesis Eq. 5), per state row (sums over magnets and
@@ -285,7 +293,7 @@ class QuarterModel:
     def observables(self, X, v_v):
         X = np.atleast_2d(X)
         ev = self.evaluate(X.T, v_v)
-        return {"F_z_total": ev.F_z.sum(axis=-1), "v_slip": np.linalg.norm(ev.v_r, axis=-1),
+        return {"F_z_total": ev.F_z.sum(axis=-1), "v_slip": slip_speed(self.core, ev),
                 "F_N": ev.F_N, "phi_e": ev.phi_e}
 
     def lever_arms(self):

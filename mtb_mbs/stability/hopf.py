@@ -15,7 +15,7 @@ from scipy.optimize import brentq
 
 from mtb_mbs.stability.eigen import (EigenResult, eigen_of_jacobian,
                                      system_jacobian)
-from mtb_mbs.stability.steady import quasi_steady_state, steady_state
+from mtb_mbs.stability.steady import VelocityError, quasi_steady_state, steady_state
 
 KMH = 1.0 / 3.6  # m/s per km/h
 
@@ -24,12 +24,12 @@ def velocity_grid_kmh(v_max_kmh: float = 150.0, v_min_kmh: float = 0.5,
                       n: int = 150) -> np.ndarray:
     """Descending velocity grid [km/h] for a quasi-static braking manoeuvre."""
     if not (np.isfinite(v_min_kmh) and np.isfinite(v_max_kmh)) or v_min_kmh <= 0:
-        raise ValueError(f"v_min_kmh = {v_min_kmh}: velocities must be > 0 km/h "
+        raise VelocityError(f"v_min_kmh = {v_min_kmh}: velocities must be > 0 km/h "
                          "(the quasi-steady state is undefined at standstill)")
     if v_max_kmh <= v_min_kmh:
-        raise ValueError(f"v_max_kmh = {v_max_kmh} must exceed v_min_kmh = {v_min_kmh}")
+        raise VelocityError(f"v_max_kmh = {v_max_kmh} must exceed v_min_kmh = {v_min_kmh}")
     if int(n) < 2:
-        raise ValueError(f"n = {n}: a sweep needs at least 2 velocities")
+        raise VelocityError(f"n = {n}: a sweep needs at least 2 velocities")
     return np.linspace(v_max_kmh, v_min_kmh, int(n))
 
 
@@ -82,7 +82,7 @@ def velocity_sweep(system, v_values, x_guess=None, *, jacobian=None) -> SweepRes
     """
     v_values = np.asarray(v_values, dtype=float)
     if np.any(~np.isfinite(v_values)) or np.any(v_values <= 0):
-        raise ValueError("velocity sweep: every velocity must be finite and > 0 m/s")
+        raise VelocityError("velocity sweep: every velocity must be finite and > 0 m/s")
     xs, evs = [], []
     J = None
     for j, v in enumerate(v_values):
@@ -124,7 +124,7 @@ def find_hopf_points(system, sweep: SweepResult | None = None, *,
     along the sweep, refined by Brent's method to ``tol_kmh``.  The list is
     ordered by decreasing velocity; also stored in ``sweep.hopf``."""
     if tol_kmh <= 0:
-        raise ValueError(f"tol_kmh = {tol_kmh} must be > 0")
+        raise VelocityError(f"tol_kmh = {tol_kmh} must be > 0")
     if sweep is None:
         sweep = velocity_sweep(system, velocity_grid_kmh(v_max_kmh, v_min_kmh, n) * KMH,
                                jacobian=jacobian)

@@ -21,6 +21,10 @@ class SteadyStateError(ValueError):
     """The Newton iteration for the quasi-steady state did not converge."""
 
 
+class VelocityError(ValueError):
+    """A vehicle velocity outside the range where the analysis is defined."""
+
+
 @dataclass
 class ParametricSystem:
     """Wrap a plain callable ``f(t, x, v_v)`` as a system for the toolkit.
@@ -50,7 +54,7 @@ def _scale_of(system, x):
 
 def _check_v(v_v):
     if not np.isfinite(v_v) or v_v <= 0.0:
-        raise ValueError(f"v_v = {v_v!r} m/s: the quasi-steady state needs a "
+        raise VelocityError(f"v_v = {v_v!r} m/s: the quasi-steady state needs a "
                          "finite vehicle velocity > 0 (allowed range (0, inf))")
 
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from mtb_mbs.stability.steady import steady_state
+from mtb_mbs.stability.steady import VelocityError, steady_state
 
 METHODS = ("LSODA", "Radau", "BDF", "RK45", "DOP853", "RK23")
 
@@ -45,7 +45,7 @@ def simulate(system, v_v: float, t_end_s: float, *, x_init=None,
     if not (np.isfinite(t_end_s) and t_end_s > 0):
         raise ValueError(f"t_end_s = {t_end_s}: must be > 0")
     if not (np.isfinite(v_v) and v_v > 0):
-        raise ValueError(f"v_v = {v_v} m/s: time simulation needs v_v > 0")
+        raise VelocityError(f"v_v = {v_v} m/s: time simulation needs v_v > 0")
     x_s = np.asarray(steady_state(system, v_v), float)
     if x_init is None:
         x_init = x_s.copy()

@@ -1,0 +1,138 @@
+"""Reduced models (MODEL §6): maps onto model_core, tuning to the frame mode,
+consistency of eigenvalues and energy, bad input."""
+import subprocess
+import sys
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from geometry.frame_fe import pivot_transform
+from geometry.modal import mass_matrix
+from mtb_mbs.params import ParameterError, load_params
+from mtb_mbs.reduced import (BrakeFrameModel, CornerModel, MinimalModel, ModelError,
+                             frame_mode_data, make_model)
+from mtb_mbs.stability import eigen_analysis, energy_linear_mode
+from mtb_mbs.stability.control import ControlError
+from mtb_mbs.stability.hopf import KMH
+
+
+@lru_cache(None)
+def minimal(**over):
+    return MinimalModel(load_params(overrides=over or None))
+
+
+@lru_cache(None)
+def frame(**kw):
+    return BrakeFrameModel(**kw)
+
+
+def test_quarter_model_tuned_to_frame_mode():
+    """At high speed (μ' ≈ 0) the minimal model's critical pair has the frame
+    mode's frequency and the modal damping ratio ζ (c_T, d_T derivation)."""
+    m = minimal()
+    mode = frame_mode_data(m.params)
+    e = eigen_analysis(m, 150 * KMH)
+    lam = e.eigvals[e.crit]
+    assert lam.imag / (2 * np.pi) == pytest.approx(mode.f_hz, rel=5e-3)
+    assert -lam.real / abs(lam) == pytest.approx(m.params.damping.modal_damping_ratio, rel=0.05)
+    # inertia about the pivot: tᵀ M t with t the corner's column of the pivot map
+    T = pivot_transform(mode.pivots)
+    assert m.I_P == pytest.approx(T[:, 0] @ mass_matrix(m.params.frame) @ T[:, 0])
+
+
+def test_generalized_moment_is_moment_about_pivot():
+    """Q_α = tᵀQ = Σ (l_x F_y − l_y F_x) of the contact-point forces."""
+    m = make_model("corner")
+    x = m.steady_state(20 * KMH) + np.array([2e-3, 0.05, 1e-3])
+    ev = m.evaluate(x[:, None], 20 * KMH)
+    l = m.lever_arms()
+    F = ev.F_point[0]
+    M = np.sum(l[:, 0] * F[:, 1] - l[:, 1] * F[:, 0])
+    assert ev.Q[0] @ m.t == pytest.approx(M, rel=1e-10)
+
+
+def test_energy_per_period_matches_growth_rate():
+    """For the harmonic critical mode ΔE_P = 2σ T E_mech (E = ½ I_P ω² α̂²),
+    so the energy split and the eigenvalue must agree (thesis §3.5.1)."""
+    m = minimal(**{"damping.modal_damping_ratio": 0.002})
+    for v_kmh in (40.0, 12.0, 3.0):
+        e = eigen_analysis(m, v_kmh * KMH)
+        lam = e.eigvals[e.crit]
+        es = energy_linear_mode(m, v_kmh * KMH, e, amplitude=1e-3)
+        E = 0.5 * m.I_P * lam.imag ** 2 * 1e-6
+        assert es.total / (2 * es.period_s * E) == pytest.approx(lam.real, rel=1e-3, abs=1e-4)
+        assert es.terms["structural_damping"] < 0
+
+
+def test_frame_model_structure_and_vectorized_rhs():
+    m = frame()
+    np.testing.assert_allclose(m.K, m.K.T, rtol=1e-12)
+    assert np.all(np.linalg.eigvalsh(m.K) > 0)
+    np.testing.assert_allclose(m.I, m.T.T @ mass_matrix(m.params.frame) @ m.T)
+    x0 = m.steady_state(30 * KMH)
+    np.testing.assert_allclose(m.rhs(0, x0, 30 * KMH) / m.x_scale, 0, atol=1e-8)
+    rng = np.random.default_rng(1)
+    X = x0[:, None] + 0.2 * m.x_scale[:, None] * rng.normal(size=(12, 5))
+    batched = m.rhs(0, X, 30 * KMH)
+    for j in range(5):
+        ev = m.evaluate(X[:, j], 30 * KMH)       # full circuit, one state
+        acc = np.linalg.solve(m.I, m.T.T @ ev.Q.reshape(12) - m.D @ X[4:8, j] - m.K @ X[0:4, j])
+        np.testing.assert_allclose(batched[:, j], np.concatenate([X[4:8, j], acc, ev.phidot]),
+                                   rtol=1e-10, atol=1e-12 * np.abs(batched[:, j]).max())
+
+
+def test_frame_and_minimal_share_the_mode():
+    """Undamped, frictionless-limit check: the frame model's critical pair at
+    high speed is the tuned frame mode as in the minimal model."""
+    ef = eigen_analysis(frame(), 150 * KMH)
+    em = eigen_analysis(minimal(), 150 * KMH)
+    assert ef.crit_freq_hz == pytest.approx(em.crit_freq_hz, rel=0.01)
+
+
+def test_corner_model_flux_drops_most_at_leading_endpiece():
+    """Motional eddy MMF (MODEL §3): steady branch fluxes fall with velocity,
+    the leading (front) endpiece most (thesis Fig. 4b)."""
+    m = make_model("corner")
+    v = np.array([1.0, 20.0, 50.0, 100.0, 150.0]) * KMH
+    A = m.core.contacts.area_m2
+    phi = np.array([m.steady_branch_fluxes(x) for x in v])   # (5, 3)
+    b = phi / A                                               # flux density per branch
+    assert np.all(np.diff(phi, axis=0) < 0)                   # every branch drops
+    rel = b / b[0]
+    assert np.all(rel[1:, 0] < rel[1:, 1]) and np.all(rel[1:, 1] < rel[1:, 2])
+
+
+@pytest.mark.parametrize("bad", [0.0, -5.0, float("nan")])
+def test_bad_velocity(bad):
+    for name in ("minimal", "corner"):
+        with pytest.raises(ValueError, match="v_v"):
+            make_model(name).steady_state(bad)
+    with pytest.raises(ValueError, match="v_v"):
+        frame().steady_state(bad)
+
+
+def test_bad_names_and_gain():
+    with pytest.raises(ModelError, match="allowed"):
+        make_model("quarter")
+    with pytest.raises(ParameterError, match="characteristic"):
+        load_params(overrides={"friction.characteristic": "icy"})
+    from mtb_mbs.cli_stability import analyse
+    with pytest.raises(ControlError, match="allowed"):
+        analyse("minimal", None, control="bang-bang")
+    with pytest.raises(ControlError, match="gain"):
+        analyse("minimal", None, control="anti-phase", gain=-0.1)
+    with pytest.raises(ControlError, match="minimal"):
+        analyse("frame", None, control="constant-force", n=3)
+
+
+def test_cli_reports_errors_cleanly():
+    r = subprocess.run([sys.executable, "-m", "mtb_mbs.cli", "stability", "--model", "minimal",
+                        "--control", "anti-phase", "--gain", "-1"], capture_output=True, text=True)
+    assert r.returncode == 2 and "gain" in r.stderr and "Traceback" not in r.stderr
+    r = subprocess.run([sys.executable, "-m", "mtb_mbs.cli", "stability", "--model", "quarter"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "invalid choice" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "mtb_mbs.cli", "stability", "--v-min-kmh", "0"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "v_min_kmh" in r.stderr and "Traceback" not in r.stderr

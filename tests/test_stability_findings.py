@@ -1,0 +1,135 @@
+"""Qualitative published findings (MODEL §10, thesis §3.3-3.5) reproduced by
+the reduced models.
+
+Parameter variants (stated, not hidden): with the reference modal damping
+ratio ζ = 1 % the minimal model is stable over the whole range (measured:
+dry needs ζ < 0.46 %, see docs/model_reduced.md), so the minimal-model
+findings are checked at ζ = 0.2 % (LOW_DAMPING); the anti-phase control
+window exists for steep2 at ζ = 0.3 % (CONTROL_DAMPING).  The expectations
+come from the physics (signs of eigenvalues and energies, orderings), not
+from stored outputs.
+"""
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from mtb_mbs.params import load_params
+from mtb_mbs.reduced import BrakeFrameModel, MinimalModel
+from mtb_mbs.stability import (energy_linear_mode, eigen_analysis, find_hopf_points,
+                               limit_cycle_stats, simulate, velocity_grid_kmh, velocity_sweep)
+from mtb_mbs.stability.control import closed_loop_sweep, gain_window
+from mtb_mbs.stability.hopf import KMH
+
+LOW_DAMPING = 0.002
+CONTROL_DAMPING = 0.003
+
+
+@lru_cache(None)
+def minimal(ch: str, zeta: float = LOW_DAMPING):
+    return MinimalModel(load_params(overrides={"friction.characteristic": ch,
+                                               "damping.modal_damping_ratio": zeta}))
+
+
+@lru_cache(None)
+def hopf_of(ch: str):
+    m = minimal(ch)
+    sw = velocity_sweep(m, velocity_grid_kmh(150, 0.5, 60) * KMH)
+    return sw, find_hopf_points(m, sw)
+
+
+def test_dry_two_hopf_points_unstable_between():
+    sw, hopf = hopf_of("dry")
+    assert [h.kind for h in hopf] == ["loss", "regain"]
+    v_hi, v_lo = hopf[0].v_kmh, hopf[1].v_kmh
+    assert 0.5 < v_lo < v_hi < 150
+    inside = (sw.v_kmh < v_hi - 0.05) & (sw.v_kmh > v_lo + 0.05)
+    outside = (sw.v_kmh > v_hi + 0.05) | (sw.v_kmh < v_lo - 0.05)
+    assert inside.any() and np.all(sw.max_real[inside] > 0)
+    assert np.all(sw.max_real[outside] < 0)
+
+
+def test_steeper_friction_moves_both_hopf_points_down():
+    """high -> steep1 -> steep2: both Hopf points at lower velocities
+    (opposite to a pure friction oscillator, thesis §3.5.1)."""
+    pts = [hopf_of(ch)[1] for ch in ("high", "steep1", "steep2")]
+    for p in pts:
+        assert [h.kind for h in p] == ["loss", "regain"]
+    upper = [p[0].v_kmh for p in pts]
+    lower = [p[1].v_kmh for p in pts]
+    assert upper[0] > upper[1] > upper[2]
+    assert lower[0] > lower[1] > lower[2]
+
+
+@pytest.mark.parametrize("ch", ["dry", "steep2"])
+def test_energy_input_changes_sign_at_hopf(ch):
+    """ΔE_P of the critical mode changes sign within 0.5 km/h of every Hopf
+    point, positive on the unstable side (thesis §3.5.1)."""
+    m = minimal(ch)
+    for h in hopf_of(ch)[1]:
+        above = energy_linear_mode(m, h.v_v + 0.25 * KMH).total
+        below = energy_linear_mode(m, h.v_v - 0.25 * KMH).total
+        assert above * below < 0
+        assert (below > 0) == (h.kind == "loss")
+
+
+@pytest.mark.slow
+def test_limit_cycles_grow_with_steepness_and_lower_mean_attraction():
+    """At 12 km/h (inside every window) the stable cycle is larger for
+    steeper friction, and the oscillation lowers the mean attraction force
+    below the quasi-steady one (thesis §3.5.1, MODEL §10)."""
+    v = 12 * KMH
+    amps = []
+    for ch in ("high", "steep1", "steep2"):
+        m = minimal(ch)
+        assert eigen_analysis(m, v).max_real > 0
+        x0 = m.steady_state(v)
+        sim = simulate(m, v, 3.0, x_init=x0 + np.array([0.03, 0, 0]), method="LSODA", rtol=1e-6)
+        st = limit_cycle_stats(m, sim)
+        amps.append(st["amplitude"])
+        assert st["mean_attraction_N"] < 0.95 * st["steady_attraction_N"]
+    assert amps[0] < amps[1] < amps[2]
+
+
+@pytest.mark.slow
+def test_stick_in_cycles_at_very_low_velocity():
+    """Below the Hopf point of the rational (public, no plateau) law the
+    cycle at 1 km/h reaches sticking (|v_r,x| < 2 ε_v for a share of time)."""
+    m = minimal("rational-dry")
+    v = 1.0 * KMH
+    assert eigen_analysis(m, v).max_real > 0
+    sim = simulate(m, v, 2.0, x_init=m.steady_state(v) + np.array([0.015, 0, 0]),
+                   method="LSODA", rtol=1e-6, n_out=200_000)
+    st = limit_cycle_stats(m, sim)
+    assert st["stick_share"] > 0.0
+    assert st["mean_attraction_N"] < st["steady_attraction_N"]
+
+
+def test_anti_phase_control_stabilizes_where_constant_force_does_not():
+    m = minimal("steep2", CONTROL_DAMPING)
+    v = velocity_grid_kmh(150, 0.5, 40) * KMH
+    cf = closed_loop_sweep(m, v, "constant-force")
+    assert np.any(cf.max_real > 0)
+    k_min, k_max = gain_window(m, v)
+    assert 0 < k_min < k_max
+    ap = closed_loop_sweep(m, v, "anti-phase", 1.01 * k_min)
+    assert np.all(ap.max_real < 0)
+    below = closed_loop_sweep(m, v, "anti-phase", 0.9 * k_min)
+    assert np.any(below.max_real > 0)
+
+
+def test_frame_without_lateral_friction_and_damping_unstable_everywhere():
+    m = BrakeFrameModel(lateral_friction=False, structural_damping=False)
+    sw = velocity_sweep(m, velocity_grid_kmh(150, 0.5, 30) * KMH)
+    assert np.all(sw.max_real > 0)
+
+
+def test_frame_reference_critical_frequency_28hz():
+    """With the reference damping the least damped pair is the 28 Hz frame
+    mode over the measured range of thesis §3.2 (132 manoeuvres, 150-8 km/h).
+    Below a few km/h the lateral friction (damping ∝ μF_N/v) detunes and
+    overdamps it (docs/model_reduced.md)."""
+    m = BrakeFrameModel()
+    sw = velocity_sweep(m, velocity_grid_kmh(150, 8.0, 30) * KMH)
+    f = sw.crit_freq_hz
+    assert np.all(np.isfinite(f)) and np.all(np.abs(f - 28.0) <= 2.0)
