@@ -129,12 +129,20 @@ def moving_max(x, n: int):
 
 
 def envelope(t, x, window_s: float = 0.2):
-    """(mean, amplitude envelope) of a signal: moving mean and moving max of |x − mean|."""
+    """(mean, amplitude envelope) of a signal: the slowly varying mean as a cubic Savitzky–Golay
+    smoothing over `window_s` (follows quasi-static trends with curvature), the envelope as the
+    moving max of |x − mean| over the same window."""
+    from scipy.signal import savgol_filter
+
     t = np.asarray(t)
+    x = np.asarray(x, float)
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
     n = max(1, int(round(window_s / dt)))
-    m = moving_mean(x, n)
-    return m, moving_max(np.abs(np.asarray(x) - m), n)
+    if n >= 5 and len(x) > n:
+        m = savgol_filter(x, n | 1, 3, mode="interp")
+    else:
+        m = moving_mean(x, n)
+    return m, moving_max(np.abs(x - m), n)
 
 
 def dominant_frequency(t, x, f_lo: float = 2.0, f_hi: float = 200.0) -> float:
@@ -159,15 +167,34 @@ def summarize(res, rows: dict) -> dict:
     from mtb_mbs.scenario import scenario_to_dict
 
     sc = res.scenario
-    t = rows["t"]
-    v = rows["v_v"]
-    Fb = rows["F_brake"]
+    t_all = rows["t"]
+    man = sc.manoeuvre
+    # oscillation analysis window: supply on (after 0.2 s of build-up), before the shutdown,
+    # sliding (v_v >= 1 km/h), trimmed by 0.1 s at both ends (moving-mean edge effects)
+    t_on = (man.voltage_step_s or 0.0) + (0.2 if man.voltage_step_s else 0.0)
+    t_off = man.current_shutdown_s if man.current_shutdown_s is not None else np.inf
+    win = (t_all >= t_on) & (t_all < t_off) & (rows["v_v"] >= 1.0 / 3.6)
+    idx = np.nonzero(win)[0]
+    if idx.size > 20:
+        sl = slice(idx[0], idx[-1] + 1)
+    else:
+        sl = slice(0, len(t_all))
+    t = t_all[sl]
+    v = rows["v_v"][sl]
+    Fb = rows["F_brake"][sl]
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     mean_F, env_F = envelope(t, Fb, 0.2)
-    psi = rows["q"][:, :, 2]
+    trim = max(1, int(round(0.1 / dt))) if dt > 0 else 0
+    if len(t) > 4 * trim + 10:
+        env_F = env_F.copy()
+        env_F[:trim] = env_F[trim]
+        env_F[-trim:] = env_F[-trim - 1]
+    psi = rows["q"][sl, :, 2]
     amp_psi = 0.0
     for k in range(4):
         _, e = envelope(t, psi[:, k], 0.2)
+        if len(t) > 4 * trim + 10:
+            e = e[trim:-trim]
         amp_psi = max(amp_psi, float(e.max()))
     eps = float(res.model.core.eps_v_m_per_s)
     speed = np.linalg.norm(rows["v_rel"], axis=-1)
@@ -184,23 +211,19 @@ def summarize(res, rows: dict) -> dict:
             grows = True
             i_on = int(above[0])
             onset_v = float(v[i_on])
-            on = v > 0.05 * float(v.max()) if float(v.max()) > 0 else np.ones_like(v, bool)
-            if sc.manoeuvre.current_shutdown_s is not None:
-                on &= t < sc.manoeuvre.current_shutdown_s
-            idx = np.nonzero(on)[0]
-            if idx.size:
-                i_pk = int(idx[np.argmax(env_F[idx])])
-                after = env_F[i_pk:idx[-1] + 1]
-                if i_pk > i_on and after.size and after.min() < 0.5 * env_F[i_pk]:
-                    decay_v = float(v[i_pk])
+            i_pk = int(np.argmax(env_F))
+            after = env_F[i_pk:]
+            if i_pk > i_on and after.size and after.min() < 0.5 * env_F[i_pk]:
+                decay_v = float(v[i_pk])
     osc = env_F > (0.5 * env_F.max() if env_F.max() > 0 else np.inf)
-    f_dom = dominant_frequency(t[osc.nonzero()[0][0]:] if osc.any() else t,
-                               Fb[osc.nonzero()[0][0]:] if osc.any() else Fb)
+    i0 = int(osc.nonzero()[0][0]) if osc.any() else 0
+    f_dom = dominant_frequency(t[i0:], Fb[i0:])
     s = {
         "scenario": scenario_to_dict(sc),
         "params_hash": params_hash(sc.params),
         "n_elements": int(res.model.n_e),
-        "duration_s": float(t[-1] - t[0]),
+        "duration_s": float(t_all[-1] - t_all[0]),
+        "analysis_window_s": [float(t[0]), float(t[-1])],
         "wall_solve_s": float(res.wall_solve_s),
         "wall_total_s": float(res.wall_total_s),
         "real_time_factor": float(res.real_time_factor),
@@ -217,7 +240,7 @@ def summarize(res, rows: dict) -> dict:
         "vibration_onset_velocity_kmh": None if onset_v is None else onset_v * 3.6,
         "vibration_decay_velocity_kmh": None if decay_v is None else decay_v * 3.6,
         "energy_input_J": float(rows["E_mech"][-1]),
-        "attraction_total_mean_N": float(np.mean(rows["F_N"].sum(axis=(1, 2)))),
+        "attraction_total_mean_N": float(np.mean(rows["F_N"][sl].sum(axis=(1, 2)))),
     }
     return s
 
@@ -256,7 +279,7 @@ def write_plots(outdir: Path, rows: dict, summary: dict) -> list[Path]:
         a2.plot(t, e / 1e3, "--", color=cols[j], lw=1.0)
         a2.plot(t, -e / 1e3, "--", color=cols[j], lw=1.0)
     a1b = a1.twinx()
-    a1b.plot(t, rows["i_branch"].sum(axis=1), "r", lw=1.0, label="i_el")
+    a1b.plot(t, rows["i_branch"].sum(axis=1), "r", lw=0.5, alpha=0.6, label="i_el")
     a1b.set_ylabel("i_el [A]", color="r")
     a1.plot(t, rows["v_v"] * 3.6 * (np.max(np.abs(rows["F_pad"])) / 1e3 / max(rows["v_v"].max() * 3.6, 1e-9)),
             "k", lw=0.8, label="v_v (scaled)")
