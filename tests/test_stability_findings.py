@@ -75,19 +75,28 @@ def test_energy_input_changes_sign_at_hopf(ch):
 
 @pytest.mark.slow
 def test_limit_cycles_grow_with_steepness_and_lower_mean_attraction():
-    """At 12 km/h (inside every window) the stable cycle is larger for
-    steeper friction, and the oscillation lowers the mean attraction force
-    below the quasi-steady one (thesis §3.5.1, MODEL §10)."""
+    """At 12 km/h (inside every window) the periodic orbit (shooting on the
+    Poincaré map, started from a short simulation) is stable (Floquet
+    multipliers inside the unit circle: supercritical side), larger for
+    steeper friction, and lowers the mean attraction force below the
+    quasi-steady one (thesis §3.5.1, MODEL §10)."""
+    from mtb_mbs.stability.periodic import find_periodic_orbit
     v = 12 * KMH
     amps = []
     for ch in ("high", "steep1", "steep2"):
         m = minimal(ch)
         assert eigen_analysis(m, v).max_real > 0
         x0 = m.steady_state(v)
-        sim = simulate(m, v, 3.0, x_init=x0 + np.array([0.03, 0, 0]), method="LSODA", rtol=1e-6)
-        st = limit_cycle_stats(m, sim)
-        amps.append(st["amplitude"])
-        assert st["mean_attraction_N"] < 0.95 * st["steady_attraction_N"]
+        sim = simulate(m, v, 1.0, x_init=x0 + np.array([0.03, 0, 0]), method="LSODA", rtol=1e-6)
+        a = 0.5 * np.ptp(sim.X[-2000:, 0])
+        po = find_periodic_orbit(m, v, sim.X[-1], coord=0, level=x0[0] + 0.3 * a)
+        assert po.stable
+        one = simulate(m, v, po.period_s, x_init=po.x_section, method="LSODA", rtol=1e-9, n_out=2001)
+        np.testing.assert_allclose(one.X[-1] / m.x_scale, po.x_section / m.x_scale, atol=1e-5)
+        amps.append(0.5 * np.ptp(one.X[:, 0]))
+        F = m.observables(one.X[:-1], v)["F_z_total"]
+        F0 = m.observables(x0[None, :], v)["F_z_total"][0]
+        assert np.mean(F) < 0.95 * F0
     assert amps[0] < amps[1] < amps[2]
 
 

@@ -166,3 +166,25 @@ def test_anti_phase_damps_and_rejects_bad_gain():
     tail = np.abs(sim.X[-200:, 0] - cl.lin.x0[0]).max()
     assert tail < 0.05 * abs(sim.X[0, 0] - cl.lin.x0[0])
     assert tail > 0.002 * abs(sim.X[0, 0] - cl.lin.x0[0])
+
+
+def test_periodic_orbit_floquet_multipliers_analytic():
+    """Shooting on the Poincaré map ẋ = 0: for the block-triangular system the
+    non-trivial Floquet multipliers are exp(∮ tr A_xx dt) (Liouville) and
+    exp(−T/τ) of the one-way lag state."""
+    from scipy.integrate import solve_ivp
+    from mtb_mbs.stability.periodic import find_periodic_orbit, poincare_points
+    osc = Oscillator()
+    v = 20.0
+    sim = simulate(osc, v, 10.0, x_init=[osc.x_s(v) + 1e-3, 0, osc.x_s(v)], method="RK45", rtol=1e-8)
+    po = find_periodic_orbit(osc, v, sim.X[-1], coord=1, level=0.0, period_guess_s=0.2)
+    sol = solve_ivp(lambda t, y: osc.rhs(t, y, v), (0, po.period_s), po.x_section, rtol=1e-11,
+                    atol=1e-13, dense_output=True)
+    tt = np.linspace(0, po.period_s, 20001)
+    tr = -(osc.d(v) + 3 * osc.e * sol.sol(tt)[1] ** 2) / osc.m
+    expected = sorted([np.exp(np.trapezoid(tr, tt)), np.exp(-po.period_s / 0.05)])
+    np.testing.assert_allclose(sorted(po.multipliers.real), expected, rtol=1e-4)
+    assert po.stable
+    np.testing.assert_allclose(sol.y[:, -1], po.x_section, atol=1e-8)     # closed orbit
+    tp, Xp = poincare_points(sim.t, sim.X, 1, 0.0)
+    assert np.all(np.diff(tp) > 0) and abs(np.diff(tp)[-1] - po.period_s) < 1e-3

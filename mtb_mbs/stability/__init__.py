@@ -17,6 +17,8 @@ from mtb_mbs.stability.hopf import (HopfPoint, SweepResult, velocity_sweep,
 from mtb_mbs.stability.energy import (EnergySplit, energy_linear_mode,
                                       energy_per_cycle, energy_sweep)
 from mtb_mbs.stability.timesim import SimResult, simulate, limit_cycle_stats
+from mtb_mbs.stability.periodic import (PeriodicOrbit, ShootingError, find_periodic_orbit,
+                                        poincare_map, poincare_points)
 
 __all__ = [
     "ParametricSystem", "SteadyStateError", "quasi_steady_state", "steady_branch",
@@ -25,4 +27,5 @@ __all__ = [
     "velocity_grid_kmh",
     "EnergySplit", "energy_linear_mode", "energy_per_cycle", "energy_sweep",
     "SimResult", "simulate", "limit_cycle_stats",
+    "PeriodicOrbit", "ShootingError", "find_periodic_orbit", "poincare_map", "poincare_points",
 ]

@@ -1,0 +1,151 @@
+"""Periodic orbits by shooting on a Poincaré map, Floquet multipliers
+(thesis §3.5.1 Eq. 10-12, §3.5.2 Eq. 13-14; MODEL §7).
+
+Section Σ = {x : x[c] = level, ẋ[c] > 0} (the frame model's thesis Eq. 13 is
+c = β_3, level = 0 or its quasi-steady value).  The Poincaré map P
+takes a point of Σ to the next upward crossing (``solve_ivp`` event).  A
+periodic orbit is a fixed point of P; it is found by Newton iteration on the
+n−1 free coordinates with a central-difference Jacobian DP.  The eigenvalues
+of DP are the non-trivial Floquet multipliers (eigenvalues of the monodromy
+matrix M(T) apart from the trivial 1): the cycle is stable iff all lie inside
+the unit circle; a real multiplier leaving through +1 marks a fold of cycles
+(LPC), through −1 a period doubling, a complex pair a Neimark–Sacker
+bifurcation.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from mtb_mbs.stability.steady import VelocityError
+
+
+class ShootingError(ValueError):
+    """The shooting iteration failed (no return to the section, no convergence)."""
+
+
+@dataclass
+class PeriodicOrbit:
+    v_v: float
+    x_section: np.ndarray       # state on Σ
+    period_s: float
+    multipliers: np.ndarray     # non-trivial Floquet multipliers (n−1,)
+    coord: int
+    level: float
+    iterations: int
+
+    @property
+    def stable(self) -> bool:
+        return bool(np.all(np.abs(self.multipliers) < 1.0))
+
+    @property
+    def max_multiplier(self) -> float:
+        return float(np.max(np.abs(self.multipliers)))
+
+
+def _flow_to_section(system, v_v, x, coord, level, *, t_max, t_min, rtol, atol, method):
+    """Integrate from x ∈ Σ to the next upward crossing of x[coord] = level
+    (after first leaving Σ for t_min, a fraction of the expected period)."""
+    def ev(t, y):
+        return y[coord] - level
+    ev.direction = 1.0
+    ev.terminal = True
+
+    def f(t, y):
+        return system.rhs(t, y, v_v)
+    s0 = solve_ivp(f, (0.0, t_min), x, method=method, rtol=rtol, atol=atol)
+    if not s0.success:
+        raise ShootingError(f"integration failed at v_v = {v_v} m/s: {s0.message}")
+    sol = solve_ivp(f, (t_min, t_max), s0.y[:, -1], method=method, rtol=rtol, atol=atol,
+                    events=ev)
+    if sol.t_events[0].size:
+        return sol.y_events[0][0], float(sol.t_events[0][0])
+    raise ShootingError(f"no return to the section x[{coord}] = {level:g} within {t_max:g} s "
+                        f"at v_v = {v_v} m/s (no oscillation?)")
+
+
+def poincare_map(system, v_v, x, coord, level, **kw):
+    """P(x) and the return time for x on Σ (keywords t_max, t_min, rtol,
+    atol, method as :func:`find_periodic_orbit` uses them)."""
+    return _flow_to_section(system, v_v, np.asarray(x, float), coord, level, **kw)
+
+
+def find_periodic_orbit(system, v_v: float, x_guess, *, coord: int = 0, level: float | None = None,
+                        period_guess_s: float | None = None, tol: float = 1e-8,
+                        max_iter: int = 20, rel_step: float = 1e-5, rtol: float = 1e-10,
+                        method: str = "LSODA") -> PeriodicOrbit:
+    """Periodic orbit through Σ near ``x_guess`` (e.g. the last state of a
+    time simulation): Newton on P(x) − x over the free coordinates.
+
+    ``level`` default: x_guess[coord] (choose e.g. the quasi-steady value).
+    Convergence: |P(x) − x| < tol · x_scale (componentwise, scaled).
+    """
+    if not (np.isfinite(v_v) and v_v > 0):
+        raise VelocityError(f"v_v = {v_v} m/s: periodic orbits need v_v > 0")
+    x = np.array(x_guess, float)
+    n = x.size
+    level = float(x[coord]) if level is None else float(level)
+    x[coord] = level
+    scale = np.asarray(getattr(system, "x_scale", np.maximum(np.abs(x), 1e-6)), float)
+    atol = 1e-10 * scale
+    if period_guess_s is None:
+        from mtb_mbs.stability.eigen import eigen_analysis
+        e = eigen_analysis(system, v_v)
+        if e.crit is None:
+            raise ShootingError(f"no oscillatory mode at v_v = {v_v} m/s: give period_guess_s")
+        period_guess_s = 2 * np.pi / e.eigvals[e.crit].imag
+    t_max = 20.0 * period_guess_s
+    # move x onto the section by one return
+    free = [j for j in range(n) if j != coord]
+    kw = dict(t_max=t_max, t_min=0.2 * period_guess_s, rtol=rtol, atol=atol, method=method)
+    x, T = _flow_to_section(system, v_v, x, coord, level, **kw)
+    x[coord] = level
+    x_eq = getattr(system, "steady_cached", None)
+    x_eq = None if x_eq is None else np.asarray(x_eq(v_v), float)
+    Px, T = _flow_to_section(system, v_v, x, coord, level, **kw)
+    r = (Px - x)[free]
+    norm = lambda res: float(np.max(np.abs(res) / scale[free]))  # noqa: E731
+    for it in range(1, max_iter + 1):
+        J = np.empty((n - 1, n - 1))
+        for a, j in enumerate(free):
+            h = rel_step * scale[j]
+            xp = x.copy(); xp[j] += h
+            xm = x.copy(); xm[j] -= h
+            J[:, a] = ((_flow_to_section(system, v_v, xp, coord, level, **kw)[0]
+                        - _flow_to_section(system, v_v, xm, coord, level, **kw)[0])[free] / (2 * h))
+        if norm(r) < tol:
+            if x_eq is not None and np.max(np.abs(x - x_eq) / scale) < 1e-4:
+                raise ShootingError(f"shooting converged to the quasi-steady state at v_v = {v_v} m/s "
+                                    "(no cycle near the guess)")
+            return PeriodicOrbit(v_v=float(v_v), x_section=x, period_s=T,
+                                 multipliers=np.linalg.eigvals(J), coord=coord, level=level,
+                                 iterations=it)
+        dx = np.linalg.solve(J - np.eye(n - 1), -r)
+        lam = 1.0
+        while True:           # damped Newton: the residual must decrease
+            xn = x.copy(); xn[free] += lam * dx
+            try:
+                Pn, Tn = _flow_to_section(system, v_v, xn, coord, level, **kw)
+                rn = (Pn - xn)[free]
+                if norm(rn) < norm(r):
+                    break
+            except ShootingError:
+                pass
+            lam *= 0.5
+            if lam < 1e-3:
+                raise ShootingError(f"shooting: no residual decrease at v_v = {v_v} m/s")
+        x, r, T = xn, rn, Tn
+    raise ShootingError(f"shooting did not converge in {max_iter} iterations at v_v = {v_v} m/s")
+
+
+def poincare_points(t, X, coord: int, level: float):
+    """Upward crossings x[coord] = level of a sampled trajectory (linear
+    interpolation): returns (times (m,), states (m, n)) — fixed points mean
+    periodic motion, closed curves quasi-periodic motion (thesis Fig. 11)."""
+    t = np.asarray(t); X = np.asarray(X)
+    s = X[:, coord] - level
+    i = np.flatnonzero((s[:-1] < 0) & (s[1:] >= 0))
+    w = (-s[i] / (s[i + 1] - s[i]))[:, None]
+    return t[i] + w[:, 0] * (t[i + 1] - t[i]), X[i] + w * (X[i + 1] - X[i])
