@@ -136,3 +136,26 @@ def test_cli_reports_errors_cleanly():
     r = subprocess.run([sys.executable, "-m", "mtb_mbs.cli", "stability", "--v-min-kmh", "0"],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "v_min_kmh" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_energy_of_simulated_cycles_matches_linear_mode():
+    """Small-amplitude growth at 10 km/h (dry, ζ = 0.2 %): ΔE_P integrated over
+    each simulated period equals the linear-mode split scaled by (α̂/1 mrad)²,
+    mechanism by mechanism."""
+    from mtb_mbs.stability import energy_per_cycle, simulate
+    from mtb_mbs.stability.energy import cycle_boundaries
+    m = minimal(**{"damping.modal_damping_ratio": 0.002})
+    v = 10 * KMH
+    x0 = m.steady_state(v)
+    sim = simulate(m, v, 0.25, x_init=x0 + np.array([1e-4, 0, 0]), method="LSODA", rtol=1e-9,
+                   n_out=25001)
+    cycles = energy_per_cycle(m, sim.t, sim.X, v)
+    lin = energy_linear_mode(m, v, amplitude=1e-3)
+    tb = cycle_boundaries(sim.t, sim.X[:, 0])
+    assert len(cycles) >= 4
+    for c, a, b in zip(cycles, tb[:-1], tb[1:]):
+        sel = (sim.t >= a) & (sim.t <= b)
+        s2 = (0.5 * np.ptp(sim.X[sel, 0]) / 1e-3) ** 2
+        assert c.total > 0
+        for k in ("falling_friction", "em_coupling", "structural_damping"):
+            assert c.terms[k] == pytest.approx(lin.terms[k] * s2, rel=0.01)
