@@ -104,9 +104,12 @@ def _settings(sc: Scenario, t0: float, t1: float) -> exu.SimulationSettings:
     ti.relativeTolerance = s.rtol
     ti.minimumStepSize = s.min_step_s
     ti.initialStepSize = min(1e-4, h_max)
+    # end-of-step derivatives (post-step q̈, φ̇) must belong to the accepted state: Hermite output
+    ti.explicit.computeEndOfStepAccelerations = True
     if s.method not in EXPLICIT:
         ti.newton.useModifiedNewton = True
-        ti.generalizedAlpha.spectralRadius = 0.9
+        ti.generalizedAlpha.spectralRadius = 1.0   # no numerical damping (growth rates matter)
+        # NOTE: implicit runs are meant for frame="beams"; they are NOT validated against DOPRI5
         ti.computeLoadsJacobian = 2
     return ss
 
