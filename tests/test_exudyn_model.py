@@ -189,3 +189,45 @@ def test_segmentation_total_attraction(p):
     ref = totals[5]
     for n_e, F in totals.items():
         assert abs(F / ref - 1) < 0.05, (n_e, F, ref)
+
+
+def test_output_grid_interpolation_accuracy(p):
+    """run(): states on the uniform output grid (Hermite interpolation between accepted steps
+    with the exact end-of-step derivatives, segments split at input discontinuities) agree
+    with an independent dense scipy solution at the grid times; the current shutdown in the
+    middle of the run is resolved (no smearing before it)."""
+    import dataclasses
+    from scipy.integrate import solve_ivp
+    from mtb_mbs.scenario import load_scenario
+    from mtb_mbs.simulate import run, drive_from_scenario
+
+    sc = load_scenario("reference_braking")
+    man = dataclasses.replace(sc.manoeuvre, initial_velocity_kmh=20.0, duration_s=0.12,
+                              current_shutdown_s=0.0605, perturbation_yaw_rad=5e-4)
+    sc = dataclasses.replace(sc, manoeuvre=man,
+                             solver=dataclasses.replace(sc.solver, rtol=1e-9, atol=1e-12, output_rate_hz=1000.0))
+    res = run(sc, progress=False, postprocess=False)
+    m = res.model
+    dr = drive_from_scenario(sc)
+    x0 = np.concatenate([res.q[0], res.qd[0], res.phi[0]])
+
+    def f(t, x):
+        ev = mc.evaluate(m.core, x[:12].reshape(4, 3), x[12:24].reshape(4, 3), x[24:], dr.v(t), dr.u(t))
+        acc = (ev.Q.reshape(12) - m.K_total @ x[:12] - m.D_total @ x[12:24]) / m.mass_diag
+        return np.concatenate([x[12:24], acc, ev.phidot])
+
+    t_off = man.current_shutdown_s
+    a = solve_ivp(f, (0, t_off), x0, method="DOP853", rtol=1e-11, atol=1e-14, dense_output=True)
+    b = solve_ivp(f, (t_off, man.duration_s), a.y[:, -1], method="DOP853", rtol=1e-11, atol=1e-14,
+                  dense_output=True)
+    t = res.t
+    ref = np.where((t < t_off)[:, None], a.sol(np.minimum(t, t_off)).T, b.sol(np.maximum(t, t_off)).T)
+    dpsi = res.q[:, 2] - x0[2]
+    assert np.abs(dpsi - (ref[:, 2] - x0[2])).max() < 1e-4 * np.abs(dpsi).max()
+    assert np.abs(res.qd[:, 2] - ref[:, 14]).max() < 1e-4 * np.abs(ref[:, 14]).max()
+    assert np.abs(res.phi - ref[:, 24:]).max() < 1e-7 * np.abs(ref[:, 24:]).max()
+    # after the shutdown the flux falls much faster than it varied before (resolved at t_off)
+    before = t < t_off
+    drop_after = res.phi[before][-1, 0] - res.phi[-1, 0]
+    var_before = np.ptp(res.phi[before, 0])
+    assert drop_after > 5 * var_before
