@@ -25,6 +25,7 @@ from mtb_mbs.reduced import BrakeFrameModel, CornerModel, MinimalModel  # noqa: 
 from mtb_mbs.stability import (energy_sweep, find_hopf_points, limit_cycle_stats,  # noqa: E402
                                simulate, velocity_grid_kmh, velocity_sweep)
 from mtb_mbs.stability.control import closed_loop_sweep, gain_window  # noqa: E402
+from mtb_mbs.stability.periodic import cycle_at, cycle_branch  # noqa: E402
 from mtb_mbs.stability.hopf import KMH  # noqa: E402
 
 LOW, CTRL = 0.002, 0.003
@@ -66,15 +67,13 @@ def fig_characteristics(out):
         sw = velocity_sweep(m, V)
         hopf = find_hopf_points(m, sw)
         ax[0].plot(sw.v_kmh, sw.crit_real, label=ch + ": H at " + ", ".join(f"{h.v_kmh:.2f}" for h in hopf) + " km/h")
-        v = 12 * KMH
-        sim = simulate(m, v, 3.0, x_init=m.steady_state(v) + np.array([0.03, 0, 0]), method="LSODA", rtol=1e-6)
-        amps.append(limit_cycle_stats(m, sim)["amplitude"])
+        amps.append(cycle_at(m, 12 * KMH).amplitude)
     ax[0].axhline(0, color="k", lw=0.8); ax[0].set_xscale("log")
     ax[0].set_xlabel("v_v [km/h]"); ax[0].set_ylabel("Re λ critical pair [1/s]")
     ax[0].set_title(f"Minimal model, ζ = {100 * LOW:g} %: steeper friction → Hopf points lower")
     ax[0].legend(fontsize=8)
     ax[1].bar(["high", "steep1", "steep2"], np.array(amps) * 1e3)
-    ax[1].set_ylabel("limit-cycle amplitude α̂ [mrad] at 12 km/h")
+    ax[1].set_ylabel("limit-cycle amplitude α̂ [mrad] at 12 km/h (shooting)")
     ax[1].set_title("steeper friction → larger limit cycle")
     fig.tight_layout(); fig.savefig(out / "minimal_characteristics.png", dpi=110); plt.close(fig)
 
@@ -169,12 +168,37 @@ def fig_corner(out):
     fig.tight_layout(); fig.savefig(out / "corner_flux.png", dpi=110); plt.close(fig)
 
 
+def fig_bifurcation(out):
+    """Cycle branches (natural-parameter continuation by shooting) from
+    12 km/h towards both Hopf points, cf. thesis Fig. 10b."""
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for ch, col in (("high", "C0"), ("steep1", "C1"), ("steep2", "C2")):
+        m = minimal(ch)
+        sw = velocity_sweep(m, V)
+        hopf = find_hopf_points(m, sw)
+        start = cycle_at(m, 12 * KMH)
+        v_hi, v_lo = hopf[0].v_kmh, hopf[1].v_kmh
+        up = cycle_branch(m, np.arange(12.5, v_hi, 0.5) * KMH, start)
+        dn = cycle_branch(m, np.arange(11.5, v_lo, -0.5) * KMH, start)
+        pts = sorted(dn + [start] + up, key=lambda c: c.v_kmh)
+        vv = np.array([c.v_kmh for c in pts]); aa = np.array([c.amplitude for c in pts]) * 1e3
+        stable = np.array([c.orbit.stable for c in pts])
+        ax.plot(vv, aa, "-", color=col, label=f"{ch}: stable cycles" if stable.all() else ch)
+        ax.plot(vv[~stable], aa[~stable], "x", color=col)
+        ax.plot([v_lo, v_hi], [0, 0], "o", color=col, mfc="none")
+    ax.set_xlabel("v_v [km/h]"); ax.set_ylabel("cycle amplitude α̂ [mrad]")
+    ax.set_title("Minimal model, ζ = 0.2 %: limit-cycle branches between the Hopf points (o)")
+    ax.legend(fontsize=8)
+    fig.tight_layout(); fig.savefig(out / "minimal_cycle_branches.png", dpi=110); plt.close(fig)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("-o", "--output", default=str(Path(__file__).parent / "figures"))
     out = Path(ap.parse_args(argv).output)
     out.mkdir(parents=True, exist_ok=True)
-    for f in (fig_dry, fig_characteristics, fig_energy, fig_limit_cycle, fig_control, fig_frame, fig_corner):
+    for f in (fig_dry, fig_characteristics, fig_energy, fig_limit_cycle, fig_control, fig_frame, fig_corner,
+              fig_bifurcation):
         f(out)
         print("wrote", f.__name__)
     return 0

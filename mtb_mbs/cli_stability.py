@@ -40,6 +40,9 @@ def register(subparsers) -> None:
     s.add_argument("--v-max-kmh", type=float, default=150.0)
     s.add_argument("--v-min-kmh", type=float, default=0.5)
     s.add_argument("--n", type=int, default=150, help="number of velocities")
+    s.add_argument("--cycle-at", type=float, action="append", default=[], metavar="KMH",
+                   help="also compute the stable limit cycle at this velocity (shooting + Floquet "
+                        "multipliers; repeatable): amplitude, period, mean attraction, stick share")
     s.add_argument("--json", action="store_true")
     s.add_argument("-o", "--output", metavar="DIR", help="write stability.json and PNG plots here")
     s.set_defaults(func=cmd_stability)
@@ -183,6 +186,9 @@ def cmd_stability(args) -> int:
             opts["lateral_friction"] = False
     res = analyse(args.model, p, control=args.control, gain=args.gain, v_max_kmh=args.v_max_kmh,
                   v_min_kmh=args.v_min_kmh, n=args.n, model_options=opts)
+    if args.cycle_at:
+        res["cycles"] = cycles(args.model, p, args.cycle_at, opts, args.control,
+                               res.get("gain_Wb_per_rad", 0.0))
     if args.output:
         d = Path(args.output)
         d.mkdir(parents=True, exist_ok=True)
@@ -209,6 +215,43 @@ def cmd_stability(args) -> int:
     else:
         print("# Hopf points: none in the range"
               + (" (unstable at every velocity)" if res["unstable_everywhere"] else ""))
+    for c in res.get("cycles", []):
+        if "error" in c:
+            print(f"# cycle at {c['v_kmh']:.2f} km/h: {c['error']}")
+        else:
+            print(f"# cycle at {c['v_kmh']:.2f} km/h: amplitude {1e3 * c['amplitude_rad']:.3f} mrad, "
+                  f"{c['freq_hz']:.2f} Hz, |Floquet| max {c['max_floquet_modulus']:.4f} "
+                  f"({'stable' if c['stable'] else 'unstable'}), mean attraction "
+                  f"{c['mean_attraction_N'] / 1e3:.1f} kN (quasi-steady {c['steady_attraction_N'] / 1e3:.1f} kN), "
+                  f"stick share {100 * c['stick_share']:.1f} %")
     if args.output:
         print("# wrote " + ", ".join(res["plots"]))
     return 0
+
+
+def cycles(model_name, params, v_kmh_list, model_options, control="none", gain=0.0) -> list:
+    """Limit cycles at the given velocities (``--cycle-at``)."""
+    from mtb_mbs.reduced import make_model
+    from mtb_mbs.stability.periodic import ShootingError, cycle_at
+    from mtb_mbs.stability.steady import VelocityError
+    model = make_model(model_name, params, **(model_options or {}))
+    out = []
+    for vk in v_kmh_list:
+        if not (np.isfinite(vk) and vk > 0):
+            raise VelocityError(f"--cycle-at {vk}: velocity must be > 0 km/h")
+        sys_ = model
+        if control != "none":
+            from mtb_mbs.stability.control import ClosedLoop
+            sys_ = ClosedLoop(model, vk * KMH, control, gain)
+        try:
+            c = cycle_at(sys_, vk * KMH)
+        except ShootingError as exc:
+            out.append({"v_kmh": vk, "error": str(exc)})
+            continue
+        out.append({"v_kmh": vk, "amplitude_rad": c.amplitude, "period_s": c.orbit.period_s,
+                    "freq_hz": 1.0 / c.orbit.period_s,
+                    "floquet_multipliers": [[float(z.real), float(z.imag)] for z in c.orbit.multipliers],
+                    "max_floquet_modulus": c.orbit.max_multiplier, "stable": c.orbit.stable,
+                    "mean_attraction_N": c.mean_attraction_N,
+                    "steady_attraction_N": c.steady_attraction_N, "stick_share": c.stick_share})
+    return out

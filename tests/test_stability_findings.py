@@ -142,3 +142,19 @@ def test_frame_reference_critical_frequency_28hz():
     sw = velocity_sweep(m, velocity_grid_kmh(150, 8.0, 30) * KMH)
     f = sw.crit_freq_hz
     assert np.all(np.isfinite(f)) and np.all(np.abs(f - 28.0) <= 2.0)
+
+
+@pytest.mark.slow
+def test_upper_hopf_is_supercritical():
+    """Stable small cycles on the unstable side of the upper Hopf point with
+    amplitude² ∝ (v_H − v) (soft loss of stability, thesis §3.5.1)."""
+    from mtb_mbs.stability.periodic import cycle_at, cycle_branch
+    m = minimal("steep2")
+    v_h = hopf_of("steep2")[1][0].v_kmh
+    start = cycle_at(m, (v_h - 1.5) * KMH)
+    br = cycle_branch(m, np.array([v_h - 1.0, v_h - 0.5]) * KMH, start)
+    assert len(br) == 2 and all(p.orbit.stable for p in [start] + br)
+    a = np.array([start.amplitude] + [p.amplitude for p in br])
+    d = np.array([1.5, 1.0, 0.5])
+    ratio = a ** 2 / d
+    assert np.ptp(ratio) < 0.2 * ratio.mean()

@@ -149,3 +149,78 @@ def poincare_points(t, X, coord: int, level: float):
     i = np.flatnonzero((s[:-1] < 0) & (s[1:] >= 0))
     w = (-s[i] / (s[i + 1] - s[i]))[:, None]
     return t[i] + w[:, 0] * (t[i + 1] - t[i]), X[i] + w * (X[i + 1] - X[i])
+
+
+@dataclass
+class CyclePoint:
+    """One periodic orbit of a branch, with its statistics over one period."""
+    orbit: PeriodicOrbit
+    amplitude: float            # half peak-to-peak of x[coord]
+    mean_attraction_N: float
+    steady_attraction_N: float
+    stick_share: float
+
+    @property
+    def v_kmh(self) -> float:
+        return self.orbit.v_v * 3.6
+
+
+def orbit_stats(system, orbit: PeriodicOrbit, coord: int = 0, n_out: int = 4001) -> CyclePoint:
+    """Amplitude, mean attraction and stick share over one period of ``orbit``."""
+    from mtb_mbs.stability.timesim import simulate
+    sim = simulate(system, orbit.v_v, orbit.period_s, x_init=orbit.x_section, method="LSODA",
+                   rtol=1e-9, n_out=n_out)
+    X = sim.X[:-1]
+    obs = system.observables(X, orbit.v_v)
+    obs0 = system.observables(sim.x_steady[None, :], orbit.v_v)
+    stick = np.abs(obs["v_slip"]) < 2 * float(system.eps_v_m_per_s)
+    return CyclePoint(orbit=orbit, amplitude=0.5 * float(np.ptp(X[:, coord])),
+                      mean_attraction_N=float(np.mean(obs["F_z_total"])),
+                      steady_attraction_N=float(obs0["F_z_total"][0]),
+                      stick_share=float(np.max(np.mean(stick, axis=0))))
+
+
+def cycle_at(system, v_v: float, *, coord: int = 0, t_settle_s: float = 1.0,
+             kick: float | None = None) -> CyclePoint:
+    """The stable cycle at v_v: short simulation from the quasi-steady state
+    plus a kick (default 30 × x_scale[coord]), then shooting on the section
+    x[coord] = x0[coord] + 0.3·(simulated amplitude)."""
+    from mtb_mbs.stability.timesim import simulate
+    x0 = np.asarray(system.steady_state(v_v), float)
+    sc = np.asarray(getattr(system, "x_scale", np.ones_like(x0)), float)
+    xi = x0.copy()
+    xi[coord] += 30.0 * sc[coord] if kick is None else kick
+    sim = simulate(system, v_v, t_settle_s, x_init=xi, method="LSODA", rtol=1e-6)
+    tail = sim.X[int(0.7 * len(sim.t)):, coord]
+    a = 0.5 * float(np.ptp(tail))
+    if a < 1e-3 * sc[coord]:
+        raise ShootingError(f"no oscillation left after {t_settle_s} s at v_v = {v_v} m/s")
+    try:
+        po = find_periodic_orbit(system, v_v, sim.X[-1], coord=coord, level=x0[coord] + 0.3 * a)
+    except ShootingError as exc:
+        from mtb_mbs.stability.eigen import eigen_of_jacobian, system_jacobian
+        e = eigen_of_jacobian(system_jacobian(system, x0, v_v), v_v, x0)
+        state = "stable" if e.max_real < 0 else "unstable"
+        raise ShootingError(f"no periodic orbit found near the simulated motion at v_v = {v_v:.4g} m/s "
+                            f"(quasi-steady state {state}, max Re λ = {e.max_real:.4g} 1/s; {exc})") from None
+    return orbit_stats(system, po, coord)
+
+
+def cycle_branch(system, v_values, start: CyclePoint, *, coord: int = 0) -> list[CyclePoint]:
+    """Natural-parameter continuation of a cycle over ``v_values`` (ordered
+    away from ``start``), each orbit seeding the next; stops where shooting
+    fails (e.g. the amplitude shrinks to zero at a Hopf point, or a fold)."""
+    out = []
+    prev = start
+    for v in v_values:
+        x0 = np.asarray(system.steady_state(v), float)
+        try:
+            po = find_periodic_orbit(system, v, prev.orbit.x_section, coord=coord,
+                                     level=x0[coord] + 0.3 * prev.amplitude,
+                                     period_guess_s=prev.orbit.period_s)
+        except (ShootingError, np.linalg.LinAlgError):
+            break
+        cp = orbit_stats(system, po, coord)
+        out.append(cp)
+        prev = cp
+    return out
