@@ -44,8 +44,8 @@ def cmd_run(args) -> int:
         try:
             from mtb_mbs.animation import export_animation
 
-            t = res.rows["t"]
-            export_animation(out, out / "animation.html", float(t[0]), float(t[-1]))
+            t0, t1 = animation_window(res.rows, summary)
+            export_animation(out, out / "animation.html", t0, t1)
         except ImportError as exc:
             print(f"note: animation not exported ({exc})", file=sys.stderr)
     f = summary["dominant_frequency_hz"]
@@ -53,6 +53,23 @@ def cmd_run(args) -> int:
           f"(real-time factor {summary['real_time_factor']:.3g}); dominant brake-force frequency "
           f"{f:.3g} Hz; vibrations grow: {summary['vibrations_grow']}; results in {out}")
     return 0
+
+
+def animation_window(rows, summary, length_s: float = 1.0) -> tuple[float, float]:
+    """1 s around the largest brake-force oscillation inside the analysis window (else the last second)."""
+    import numpy as np
+    from mtb_mbs.results import envelope
+
+    t = rows["t"]
+    w0, w1 = summary.get("analysis_window_s", [float(t[0]), float(t[-1])])
+    sel = (t >= w0) & (t <= w1)
+    tc = float(t[-1]) - 0.5 * length_s
+    if sel.sum() > 10:
+        _, env = envelope(t[sel], rows["F_brake"][sel], 0.2)
+        if env.max() > 0:
+            tc = float(t[sel][int(np.argmax(env))])
+    t0 = max(float(t[0]), min(tc - 0.5 * length_s, float(t[-1]) - length_s))
+    return t0, min(float(t[-1]), t0 + length_s)
 
 
 def main(argv=None) -> int:  # standalone use: python -m mtb_mbs.cli_run ...

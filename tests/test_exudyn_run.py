@@ -140,3 +140,14 @@ def test_bad_scenario_cli_message(tmp_path, capsys):
     assert _cli(["run", str(f), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert str(f) in err and "deceleration_m_s2" in err and "Traceback" not in err
+
+
+def test_run_exports_animation_when_available(tmp_path):
+    import importlib.util
+
+    sc_file = _short(tmp_path, "reference_braking", duration_s=0.1, initial_velocity_kmh=30.0)
+    out = tmp_path / "anim"
+    assert _cli(["run", str(sc_file), "-o", str(out), "--quiet", "--no-plots"]) == 0
+    has = importlib.util.find_spec("mtb_mbs.animation") is not None
+    assert (out / "animation.html").is_file() == has
+    assert (out / "timeseries.npz").is_file() and not (out / "velocity.png").exists()
