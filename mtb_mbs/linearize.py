@@ -167,3 +167,16 @@ def frame_frequencies(model: MbsModel, x0, v_v: float = 0.0) -> np.ndarray:
     K = 0.5 * (K + K.T)
     w2 = sl.eigh(K, model.M, eigvals_only=True)
     return np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
+
+
+def velocity_sweep(model: MbsModel, v_m_s, u_B: float | None = None) -> list[Linearization]:
+    """Linearizations along a list of velocities (each quasi-steady state starts from the previous one)."""
+    out, x = [], None
+    for v in v_m_s:
+        try:
+            lin = linearize(model, float(v), u_B, x_guess=x)
+        except RuntimeError:
+            lin = linearize(model, float(v), u_B)
+        x = lin.x0
+        out.append(lin)
+    return out

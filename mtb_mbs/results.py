@@ -218,6 +218,19 @@ def summarize(res, rows: dict) -> dict:
     osc = env_F > (0.5 * env_F.max() if env_F.max() > 0 else np.inf)
     i0 = int(osc.nonzero()[0][0]) if osc.any() else 0
     f_dom = dominant_frequency(t[i0:], Fb[i0:])
+    lin_table = []
+    if getattr(res.model, "_contiguous", False) and res.model.drive.u_on_V > 0:
+        from mtb_mbs.linearize import velocity_sweep
+
+        v_lo, v_hi = float(np.min(v)), float(np.max(v))
+        vs = np.unique(np.round(np.linspace(max(v_lo, 1.0 / 3.6), max(v_hi, 1.0 / 3.6), 8 if v_hi > v_lo else 1), 6))
+        try:
+            for lin in velocity_sweep(res.model, vs[::-1], res.model.drive.u_on_V):
+                lin_table.append({"v_kmh": round(lin.v_v_m_s * 3.6, 3), "max_real_part_per_s": float(lin.eigenvalues.real.max()),
+                                  "critical_real_part_per_s": lin.critical.real,
+                                  "critical_frequency_hz": lin.critical_frequency_hz})
+        except RuntimeError:
+            lin_table = []
     s = {
         "scenario": scenario_to_dict(sc),
         "params_hash": params_hash(sc.params),
@@ -241,6 +254,9 @@ def summarize(res, rows: dict) -> dict:
         "vibration_decay_velocity_kmh": None if decay_v is None else decay_v * 3.6,
         "energy_input_J": float(rows["E_mech"][-1]),
         "attraction_total_mean_N": float(np.mean(rows["F_N"][sl].sum(axis=(1, 2)))),
+        # quasi-steady states along the manoeuvre's velocity range (full Jacobian incl. fluxes)
+        "linear_stability": lin_table,
+        "linearly_unstable_velocities_kmh": [row["v_kmh"] for row in lin_table if row["max_real_part_per_s"] > 0],
     }
     return s
 
