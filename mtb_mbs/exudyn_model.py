@@ -22,14 +22,15 @@ ObjectBeamGeometricallyExact2D elements between their attachment points,
 joined rigidly to the magnets (revolute joint + rotation coordinate
 constraint); pads as coordinate springs at the connecting beams' midpoints.
 This variant needs an implicit or static solver (constraints); it exists as
-the cross-check of the condensed K_f (MODEL §2).
+the cross-check of the condensed K_f (MODEL §2): static δ within 1 % of the
+condensation with 16 elements per beam. Dynamic runs with it work but are
+very slow (numerical Jacobians over ~400 coordinates, RTF ~ 3e-4).
 """
 from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
-from typing import Callable
+from dataclasses import dataclass
 
 import numpy as np
 import exudyn as exu
@@ -92,20 +93,6 @@ class Drive:
     def u_array(self, t):
         t = np.asarray(t, dtype=float)
         return np.where(t < self.t_on_s, self.u_before_V, np.where(t >= self.t_off_s, 0.0, self.u_on_V))
-
-
-def core_stiffness(core, q, phi, v_v: float, u_B: float, h: float = 1e-7) -> np.ndarray:
-    """K_c = −∂Q/∂q (12×12) of the core forces at frozen flux φ, q̇ = 0 (central differences)."""
-    q = np.asarray(q, dtype=float).reshape(12)
-    z = np.zeros((4, 3))
-    K = np.empty((12, 12))
-    for j in range(12):
-        dq = np.zeros(12)
-        dq[j] = h
-        Qp = mc.evaluate(core, (q + dq).reshape(4, 3), z, phi, v_v, u_B).Q.reshape(12)
-        Qm = mc.evaluate(core, (q - dq).reshape(4, 3), z, phi, v_v, u_B).Q.reshape(12)
-        K[:, j] = -(Qp - Qm) / (2 * h)
-    return K
 
 
 def frame_damping_coefficient(params, K_extra=None) -> tuple[float, float]:

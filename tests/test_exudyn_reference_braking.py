@@ -51,7 +51,7 @@ def test_summary_agrees_with_linearization(braking, sweep):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="reference parameter set: quasi-steady states stable over 100-0 km/h "
+@pytest.mark.xfail(strict=True, reason="reference parameter set: quasi-steady states stable over 100-0 km/h "
                                         "(lateral friction damps the frame modes); see the final report")
 def test_thesis_fig3a_growing_28hz_vibrations(braking):
     """Thesis §3.1/§3.2: vibrations grow below some velocity, the brake force oscillates at ≈ 28 Hz."""
