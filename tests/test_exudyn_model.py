@@ -142,8 +142,8 @@ def test_frame_eigenfrequencies_flux_frozen(p):
 
 def test_energy_balance(p):
     """∫P_mech dt (contact + magnetic forces, thesis Eq. 4) = Δ(T + V) + ∫q̇ᵀDq̇ dt over a
-    run with a growing/decaying oscillation. Tolerance 1 % of the largest term (trapezoidal
-    integration of P on the 5 kHz output grid)."""
+    run with a growing/decaying oscillation. Tolerance 0.1 % of the largest term (trapezoidal
+    integration of P and q̇ᵀDq̇ on the 5 kHz output grid; measured 4e-5)."""
     from mtb_mbs.simulate import run
     from mtb_mbs.scenario import load_scenario
     import dataclasses
@@ -164,7 +164,7 @@ def test_energy_balance(p):
     rhs = (T[-1] + V[-1]) - (T[0] + V[0]) + W_d
     scale = max(abs(lhs), W_d, abs(T[-1] - T[0]) + abs(V[-1] - V[0]))
     assert scale > 0.1          # a real oscillation, not a trivially zero balance
-    assert abs(lhs - rhs) < 0.01 * scale, (lhs, rhs, scale)
+    assert abs(lhs - rhs) < 1e-3 * scale, (lhs, rhs, scale)
 
 
 def test_segmentation_total_attraction(p):
