@@ -97,7 +97,7 @@ def _settings(sc: Scenario, t0: float, t1: float) -> exu.SimulationSettings:
     ti.verboseMode = 0
     ti.startTime = t0
     ti.endTime = t1
-    h_max = min(s.max_step_s, 1.0 / s.output_rate_hz)
+    h_max = s.max_step_s   # the output grid is Hermite-interpolated: steps may exceed the output interval
     ti.numberOfSteps = max(1, int(math.ceil((t1 - t0) / h_max - 1e-9)))
     ti.automaticStepSize = True
     ti.absoluteTolerance = s.atol

@@ -109,7 +109,7 @@ def test_diverged_run_names_time_and_state(tmp_path):
     simulated time and the worst state; the CLI reports it as one line and exit code 3."""
     f = _short(tmp_path, "constant_velocity", duration_s=0.5)
     text = f.read_text().replace('method = "DOPRI5"', 'method = "ExplicitEuler"').replace(
-        "max_step_s = 1.0e-3", "max_step_s = 5.0e-3").replace("output_rate_hz = 1000.0", "output_rate_hz = 200.0")
+        "max_step_s = 1.5e-3", "max_step_s = 5.0e-3").replace("output_rate_hz = 1000.0", "output_rate_hz = 200.0")
     f.write_text(text)
     with pytest.raises(SimulationDiverged) as ei:
         run(load_scenario(f), progress=False)
