@@ -39,9 +39,9 @@ from mtb_mbs.params import BrakeParams, ParameterError, load_params, read_toml
 KMH = 1.0 / 3.6
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 DEFAULT_SCENARIO = "reference_braking"
-METHODS = ("DOPRI5", "RK44", "RK67", "ODE23", "DVERK6", "ExplicitEuler", "ExplicitMidpoint", "RK33",
+METHODS = ("DOPRI5", "RK44", "RK67", "ODE23", "ExplicitEuler", "ExplicitMidpoint", "RK33",
            "GeneralizedAlpha", "TrapezoidalIndex2")
-EXPLICIT = ("DOPRI5", "RK44", "RK67", "ODE23", "DVERK6", "ExplicitEuler", "ExplicitMidpoint", "RK33")
+EXPLICIT = ("DOPRI5", "RK44", "RK67", "ODE23", "ExplicitEuler", "ExplicitMidpoint", "RK33")
 TOP_KEYS = ("name", "description", "params", "manoeuvre", "solver", "model")
 
 
