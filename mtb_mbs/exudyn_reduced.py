@@ -291,11 +291,12 @@ class ExudynReduced:
         ti.initialStepSize = min(1e-5, max_step_s)
         mbs.SetPostStepUserFunction(post_step)
         w0 = time.perf_counter()
-        exu.SetWriteToConsole(False)   # Exudyn warns about user-function allocations on every run
+        old_print = exu.config.printToConsole
+        exu.config.printToConsole = False   # Exudyn warns about user-function allocations on every run
         try:
             mbs.SolveDynamic(ss, solverType=getattr(exu.DynamicSolverType, solver))
         finally:
-            exu.SetWriteToConsole(True)
+            exu.config.printToConsole = old_print
             mbs.SetPostStepUserFunction(0)
             self._solver = None        # SolveDynamic re-initializes the system: rebuild the RHS solver lazily
         wall = time.perf_counter() - w0
