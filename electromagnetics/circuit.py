@@ -8,36 +8,55 @@ The six unknowns (φ̇_1..4, i_14, i_23) form a linear system; eliminating
 exactly (same result as the 6×6 solve, see tests).
 Quarter model: u − R_el i = N φ̇ (MODEL §3), with the per-magnet equivalent
 u_q = u_B/2, R_el = R_b/2 + R_w of the full circuit.
+The kernels ``*_k`` are the single implementation (numba-jitted when available).
 """
 from __future__ import annotations
 
 import numpy as np
 
+from ._jit import flat, njit, unflat
 from .params import MagnetCircuit, SupplyCircuit
 
 BRANCH_OF_MAGNET = np.array([0, 1, 1, 0])  # magnets 1,2,3,4 -> branch 14 (0) / 23 (1)
+
+
+@njit
+def full_circuit_row_k(phi, R_eff, u, N, G, R14, R23, Rw, phidot, i):
+    """Kernel of :func:`full_circuit_rates` for one frame: phi, R_eff (4,), u scalar;
+    writes φ̇ into phidot (4,) and (i_14, i_23) into i (2,)."""
+    a14 = R14 + Rw + 2.0 * N * N / G
+    a23 = R23 + Rw + 2.0 * N * N / G
+    r14 = u + N / G * (R_eff[0] * phi[0] + R_eff[3] * phi[3])
+    r23 = u + N / G * (R_eff[1] * phi[1] + R_eff[2] * phi[2])
+    det = a14 * a23 - Rw * Rw
+    i[0] = (a23 * r14 - Rw * r23) / det
+    i[1] = (a14 * r23 - Rw * r14) / det
+    for k in range(4):
+        phidot[k] = (N * i[BRANCH_OF_MAGNET[k]] - R_eff[k] * phi[k]) / G
+
+
+@njit
+def _full_circuit_rows(phi, R_eff, u, N, G, R14, R23, Rw):
+    phidot = np.empty(phi.shape)
+    i = np.empty((phi.shape[0], 2))
+    for r in range(phi.shape[0]):
+        full_circuit_row_k(phi[r], R_eff[r], u[r], N, G, R14, R23, Rw, phidot[r], i[r])
+    return phidot, i
 
 
 def full_circuit_rates(phi, R_eff, u_B, magnet: MagnetCircuit, supply: SupplyCircuit):
     """Flux rates φ̇ (…,4) and branch currents (i_14, i_23) (…,2) of the full frame."""
     phi = np.asarray(phi, dtype=float)
     R_eff = np.asarray(R_eff, dtype=float)
-    N, G = magnet.turns, magnet.G_S
-    R14, R23 = supply.branch_resistances
-    Rw = supply.R_w_ohm
     u = np.asarray(u_B, dtype=float)
-    a14 = R14 + Rw + 2.0 * N * N / G
-    a23 = R23 + Rw + 2.0 * N * N / G
-    rphi = R_eff * phi
-    r14 = u + N / G * (rphi[..., 0] + rphi[..., 3])
-    r23 = u + N / G * (rphi[..., 1] + rphi[..., 2])
-    det = a14 * a23 - Rw * Rw
-    i14 = (a23 * r14 - Rw * r23) / det
-    i23 = (a14 * r23 - Rw * r14) / det
-    i = np.stack([i14, i23], axis=-1)
-    ib = i[..., BRANCH_OF_MAGNET]
-    phidot = (N * ib - rphi) / G
-    return phidot, i
+    lead = np.broadcast_shapes(phi.shape[:-1], R_eff.shape[:-1], u.shape)
+    p2 = np.ascontiguousarray(np.broadcast_to(phi, lead + (4,))).reshape(-1, 4)
+    r2 = np.ascontiguousarray(np.broadcast_to(R_eff, lead + (4,))).reshape(-1, 4)
+    u1 = np.ascontiguousarray(np.broadcast_to(u, lead)).reshape(-1)
+    R14, R23 = supply.branch_resistances
+    phidot, i = _full_circuit_rows(p2, r2, u1, float(magnet.turns), float(magnet.G_S), R14, R23,
+                                   float(supply.R_w_ohm))
+    return phidot.reshape(lead + (4,)), i.reshape(lead + (2,))
 
 
 def full_circuit_matrix(R_eff, magnet: MagnetCircuit, supply: SupplyCircuit):
@@ -66,18 +85,32 @@ def quarter_equivalent(supply: SupplyCircuit):
     return 0.5, 0.25 * (R14 + R23) + supply.R_w_ohm
 
 
+@njit
+def quarter_circuit_k(phi, R_eff, u_B, N, G, frac, R_el):
+    """Scalar kernel of :func:`quarter_circuit_rate`: returns (φ̇, i)."""
+    u = frac * u_B
+    phidot = (N * u / R_el - R_eff * phi) / (G + N * N / R_el)
+    return phidot, (u - N * phidot) / R_el
+
+
+@njit
+def _quarter_circuit_arr(phi, R_eff, u_B, N, G, frac, R_el):
+    phidot = np.empty(phi.size)
+    i = np.empty(phi.size)
+    for k in range(phi.size):
+        phidot[k], i[k] = quarter_circuit_k(phi[k], R_eff[k], u_B[k], N, G, frac, R_el)
+    return phidot, i
+
+
 def quarter_circuit_rate(phi, R_eff, u_B, magnet: MagnetCircuit, supply: SupplyCircuit):
     """Flux rate and current of the quarter circuit u_q − R_el i = N φ̇, N i = G φ̇ + R_eff φ.
 
     u_B is the full supply voltage; the quarter sees u_B/2 (quarter_equivalent).
     """
     frac, R_el = quarter_equivalent(supply)
-    N, G = magnet.turns, magnet.G_S
-    u = frac * np.asarray(u_B, dtype=float)
-    rphi = np.asarray(R_eff) * np.asarray(phi)
-    phidot = (N * u / R_el - rphi) / (G + N * N / R_el)
-    i = (u - N * phidot) / R_el
-    return phidot, i
+    shape, (p, r, u) = flat(phi, R_eff, u_B)
+    phidot, i = _quarter_circuit_arr(p, r, u, float(magnet.turns), float(magnet.G_S), float(frac), float(R_el))
+    return unflat(phidot, shape), unflat(i, shape)
 
 
 def quarter_time_constant(R_eff, magnet: MagnetCircuit, supply: SupplyCircuit):

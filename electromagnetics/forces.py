@@ -4,24 +4,56 @@ W = ½ Σ_e R_e φ_e²; Q_q = −∂W/∂q|_φ = −½ Σ_e φ_e² ∂R_e/∂q. 
 R_e = R_fe,e + s_e/(μ0 A_e):
     vertical attraction   F_z,e = φ_e²/(2 μ0 A_e)   (onto the rail)
     lateral self-centring F_y,e = −F_z,e ∂s_e/∂Δy.
+The scalar kernels ``*_k`` are the single implementation (numba-jitted when
+available); the public functions broadcast numpy arrays over them.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .airgap import air_gap_dy
+from ._jit import flat, njit, unflat
+from .airgap import air_gap_dy_k
 from .params import MU0, AirGap
+
+
+@njit
+def attraction_k(phi_e, area):
+    """Scalar kernel of :func:`attraction`."""
+    return phi_e * phi_e / (2.0 * MU0 * area)
+
+
+@njit
+def lateral_force_k(F_z, dy, s_h, y_h):
+    """Scalar kernel of :func:`lateral_force`."""
+    return -F_z * air_gap_dy_k(dy, s_h, y_h)
+
+
+@njit
+def _attraction_arr(phi_e, area):
+    out = np.empty(phi_e.size)
+    for i in range(phi_e.size):
+        out[i] = attraction_k(phi_e[i], area[i])
+    return out
+
+
+@njit
+def _lateral_force_arr(F_z, dy, s_h, y_h):
+    out = np.empty(F_z.size)
+    for i in range(F_z.size):
+        out[i] = lateral_force_k(F_z[i], dy[i], s_h, y_h)
+    return out
 
 
 def attraction(phi_e, area_m2):
     """Vertical attraction F_z,e = φ_e²/(2 μ0 A_e) in N."""
-    phi_e = np.asarray(phi_e)
-    return phi_e * phi_e / (2.0 * MU0 * np.asarray(area_m2))
+    shape, (p, a) = flat(phi_e, area_m2)
+    return unflat(_attraction_arr(p, a), shape)
 
 
 def lateral_force(F_z, dy, gap: AirGap):
     """Lateral self-centring force F_y,e = −F_z,e ∂s/∂Δy in N (toward the centre line)."""
-    return -np.asarray(F_z) * air_gap_dy(dy, gap)
+    shape, (f, d) = flat(F_z, dy)
+    return unflat(_lateral_force_arr(f, d, float(gap.s_h_m), float(gap.y_h_m)), shape)
 
 
 def magnetic_energy(R, phi_e):

@@ -6,12 +6,14 @@ total flux φ = Σ_e φ_e:
 so with P = Σ 1/R_e and S_w = Σ w_e/R_e:
     N i − G φ̇ = R_eff φ,   R_eff = (1 + R_v S_w)/P,
     φ_e = φ (R_eff − w_e R_v)/R_e.
-All functions broadcast over leading axes; the element axis is last.
+All functions broadcast over leading axes; the element axis is last. The
+kernels ``*_k`` are the single implementation (numba-jitted when available).
 """
 from __future__ import annotations
 
 import numpy as np
 
+from ._jit import flat, njit, unflat
 from .params import MU0, MagnetCircuit
 
 
@@ -25,9 +27,24 @@ def iron_reluctances(area_m2, magnet: MagnetCircuit):
     return magnet.iron_reluctance_per_H * area.sum() / area
 
 
+@njit
+def element_reluctance_k(s, area, R_fe):
+    """Scalar kernel of :func:`element_reluctances`."""
+    return R_fe + s / (MU0 * area)
+
+
+@njit
+def _element_reluctances_arr(s, area, R_fe):
+    out = np.empty(s.size)
+    for i in range(s.size):
+        out[i] = element_reluctance_k(s[i], area[i], R_fe[i])
+    return out
+
+
 def element_reluctances(s_m, area_m2, R_fe_per_H):
     """Branch reluctance R_e = R_fe,e + s_e/(μ0 A_e) (MODEL §3)."""
-    return R_fe_per_H + np.asarray(s_m) / (MU0 * np.asarray(area_m2))
+    shape, (s, a, r) = flat(s_m, area_m2, R_fe_per_H)
+    return unflat(_element_reluctances_arr(s, a, r), shape)
 
 
 def reluctance_ds(area_m2):
@@ -50,24 +67,84 @@ def motional_weights(n_e: int, lead_decay: float):
     return w / w.mean()
 
 
+@njit
+def motional_reluctance_k(v, Rv_inf, v_e):
+    """Scalar kernel of :func:`motional_reluctance` (v taken as |v|)."""
+    v = abs(v)
+    return Rv_inf * v / (v + v_e)
+
+
+@njit
+def _motional_reluctance_arr(v, Rv_inf, v_e):
+    out = np.empty(v.size)
+    for i in range(v.size):
+        out[i] = motional_reluctance_k(v[i], Rv_inf, v_e)
+    return out
+
+
 def motional_reluctance(v_m_s, magnet: MagnetCircuit):
     """R_v(v) = R_v∞·v/(v + v_e) for forward speed v ≥ 0 (MODEL §3 [choice])."""
-    v = np.abs(np.asarray(v_m_s, dtype=float))
-    return magnet.Rv_inf_per_H * v / (v + magnet.v_e_m_per_s)
+    shape, (v,) = flat(v_m_s)
+    return unflat(_motional_reluctance_arr(v, float(magnet.Rv_inf_per_H), float(magnet.v_e_m_per_s)), shape)
+
+
+@njit
+def effective_reluctance_k(R, w, Rv):
+    """Row kernel of :func:`effective_reluctance`: R, w (n,), Rv scalar."""
+    P = 0.0
+    Sw = 0.0
+    for e in range(R.size):
+        P += 1.0 / R[e]
+        Sw += w[e] / R[e]
+    return (1.0 + Rv * Sw) / P
+
+
+@njit
+def element_flux_k(phi, R_e, w_e, Rv, R_eff):
+    """Scalar kernel of :func:`element_fluxes`: φ_e = φ (R_eff − w_e R_v)/R_e."""
+    return phi * (R_eff - w_e * Rv) / R_e
+
+
+@njit
+def _effective_reluctance_rows(R, w, Rv):
+    out = np.empty(R.shape[0])
+    for j in range(R.shape[0]):
+        out[j] = effective_reluctance_k(R[j], w[j], Rv[j])
+    return out
+
+
+@njit
+def _element_fluxes_rows(phi, R, w, Rv, R_eff):
+    out = np.empty(R.shape)
+    for j in range(R.shape[0]):
+        for e in range(R.shape[1]):
+            out[j, e] = element_flux_k(phi[j], R[j, e], w[j, e], Rv[j], R_eff[j])
+    return out
+
+
+def _row_args(R, w, *per_row):
+    """Broadcast R, w to (..., n) and the per-row arguments to (...); as 2-D/1-D rows."""
+    R = np.asarray(R, dtype=float)
+    w = np.asarray(w, dtype=float)
+    per_row = [np.asarray(a, dtype=float) for a in per_row]
+    lead = np.broadcast_shapes(R.shape[:-1], w.shape[:-1], *(a.shape for a in per_row))
+    n = np.broadcast_shapes(R.shape[-1:], w.shape[-1:])
+    full = lead + n
+    R2 = np.ascontiguousarray(np.broadcast_to(R, full)).reshape(-1, n[0] if n else 1)
+    w2 = np.ascontiguousarray(np.broadcast_to(w, full)).reshape(R2.shape)
+    rows = [np.ascontiguousarray(np.broadcast_to(a, lead)).reshape(-1) for a in per_row]
+    return lead, R2, w2, rows
 
 
 def effective_reluctance(R, w, Rv):
     """R_eff = (1 + R_v Σ w_e/R_e)/Σ 1/R_e, so that N i − G φ̇ = R_eff φ."""
-    R = np.asarray(R)
-    P = np.sum(1.0 / R, axis=-1)
-    Sw = np.sum(np.asarray(w) / R, axis=-1)
-    return (1.0 + np.asarray(Rv) * Sw) / P
+    lead, R2, w2, (Rv1,) = _row_args(R, w, Rv)
+    return unflat(_effective_reluctance_rows(R2, w2, Rv1), lead)
 
 
 def element_fluxes(phi, R, w, Rv, R_eff=None):
     """Branch fluxes φ_e = φ (R_eff − w_e R_v)/R_e."""
-    R = np.asarray(R)
     if R_eff is None:
         R_eff = effective_reluctance(R, w, Rv)
-    phi = np.asarray(phi)[..., None]
-    return phi * (np.asarray(R_eff)[..., None] - np.asarray(w) * np.asarray(Rv)[..., None]) / R
+    lead, R2, w2, (phi1, Rv1, Re1) = _row_args(R, w, phi, Rv, R_eff)
+    return _element_fluxes_rows(phi1, R2, w2, Rv1, Re1).reshape(lead + R2.shape[-1:])

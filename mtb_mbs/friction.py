@@ -31,6 +31,8 @@ from types import MappingProxyType
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
+from electromagnetics._jit import flat, njit, unflat
+
 __all__ = [
     "FrictionError",
     "RationalLaw",
@@ -95,6 +97,61 @@ def _scalar_or_array(x: np.ndarray):
     return x[()] if x.ndim == 0 else x
 
 
+# --------------------------------------------------------------------------- kernels
+# The single implementation of the closed-form μ(v) laws and of the regularized
+# force (numba-jitted when available); the law classes and force functions wrap them.
+MU_RATIONAL, MU_EXPONENTIAL, MU_STRIBECK = 0, 1, 2
+
+
+@njit
+def mu_k(kind, p0, p1, p2, p3, v):
+    """μ(|v|) of a closed-form law selected by ``kind`` with parameters p0..p3:
+    MU_RATIONAL (μ∞, v₂, v₃, –), MU_EXPONENTIAL (μ_s, μ_k, δ_μ, –),
+    MU_STRIBECK (μ_s, μ_k, v_s, n)."""
+    v = abs(v)
+    if kind == 0:
+        return p0 * (v + p1) / (v + p2)
+    if kind == 1:
+        return p1 + (p0 - p1) * math.exp(-p2 * v)
+    x = v / p2
+    return p1 + (p0 - p1) * math.exp(-x ** p3)
+
+
+@njit
+def _mu_arr(kind, p0, p1, p2, p3, v):
+    out = np.empty(v.size)
+    for i in range(v.size):
+        out[i] = mu_k(kind, p0, p1, p2, p3, v[i])
+    return out
+
+
+def _law_mu(law, v):
+    """Vectorized μ(v) of a closed-form law through :func:`mu_k`."""
+    shape, (vf,) = flat(v)
+    p = law.mu_params
+    return unflat(_mu_arr(law.mu_kind, p[0], p[1], p[2], p[3], vf), shape)
+
+
+@njit
+def regularized_force_k(v_x, v_y, F_N, mu, eps):
+    """F_R = −μ F_N v_r / sqrt(|v_r|² + ε²) for one contact (MODEL §4); 0 at v_r = 0.
+    Returns (F_x, F_y); μ is the friction coefficient at |v_r|."""
+    r = math.hypot(math.hypot(v_x, v_y), eps)
+    if not r > 0.0:
+        r = 1.0
+    a = -(mu * F_N)
+    return a * (v_x / r), a * (v_y / r)
+
+
+@njit
+def _regularized_force(v_r, F_N, mu, eps):
+    """Kernel over contacts: v_r (k, 2), F_N (k,), mu (k,) -> F_R (k, 2)."""
+    out = np.empty(v_r.shape)
+    for i in range(v_r.shape[0]):
+        out[i, 0], out[i, 1] = regularized_force_k(v_r[i, 0], v_r[i, 1], F_N[i], mu[i], eps)
+    return out
+
+
 # --------------------------------------------------------------------------- laws
 @dataclass(frozen=True)
 class RationalLaw:
@@ -117,10 +174,16 @@ class RationalLaw:
             raise FrictionError(
                 f"{_PREFIX}.mu_inf*v2_m_s/v3_m_s = {mu0:g} (mu at standstill): must be in (0, {_fmt(MU_MAX)})")
 
+    mu_kind = MU_RATIONAL
+
+    @property
+    def mu_params(self) -> tuple:
+        """Parameters of :func:`mu_k`."""
+        return (self.mu_inf, self.v2_m_s, self.v3_m_s, 0.0)
+
     def mu(self, v):
         """μ(|v|)."""
-        v = np.abs(np.asarray(v, dtype=float))
-        return _scalar_or_array(self.mu_inf * (v + self.v2_m_s) / (v + self.v3_m_s))
+        return _law_mu(self, v)
 
     def dmu_dv(self, v):
         """dμ/dv = μ∞ (v₃ − v₂)/(v + v₃)²."""
@@ -160,9 +223,16 @@ class ExponentialLaw:
         _set(self, "mu_k", mu_k)
         _set(self, "delta_mu_s_per_m", _real("delta_mu_s_per_m", self.delta_mu_s_per_m, 0.0))
 
+    mu_kind = MU_EXPONENTIAL
+
+    @property
+    def mu_params(self) -> tuple:
+        """Parameters of :func:`mu_k`."""
+        return (self.mu_s, self.mu_k, self.delta_mu_s_per_m, 0.0)
+
     def mu(self, v):
-        v = np.abs(np.asarray(v, dtype=float))
-        return _scalar_or_array(self.mu_k + (self.mu_s - self.mu_k) * np.exp(-self.delta_mu_s_per_m * v))
+        """μ(|v|)."""
+        return _law_mu(self, v)
 
     def dmu_dv(self, v):
         """dμ/dv = −δ_μ (μ_s − μ_k) exp(−δ_μ v)."""
@@ -200,9 +270,16 @@ class StribeckLaw:
         _set(self, "v_s_m_s", _real("v_s_m_s", self.v_s_m_s, 0.0))
         _set(self, "exponent", _real("exponent", self.exponent, 1.0, 50.0, lo_open=False, hi_open=False))
 
+    mu_kind = MU_STRIBECK
+
+    @property
+    def mu_params(self) -> tuple:
+        """Parameters of :func:`mu_k`."""
+        return (self.mu_s, self.mu_k, self.v_s_m_s, self.exponent)
+
     def mu(self, v):
-        x = np.abs(np.asarray(v, dtype=float)) / self.v_s_m_s
-        return _scalar_or_array(self.mu_k + (self.mu_s - self.mu_k) * np.exp(-x ** self.exponent))
+        """μ(|v|)."""
+        return _law_mu(self, v)
 
     def dmu_dv(self, v):
         """dμ/dv = −(μ_s − μ_k) (n/v_s) (v/v_s)ⁿ⁻¹ exp(−(v/v_s)ⁿ)."""
@@ -392,9 +469,9 @@ def friction_force(v_r, F_N, law, eps_v):
     eps = _eps(eps_v)
     v_r = np.asarray(v_r, dtype=float)
     s = np.hypot(v_r[..., 0], v_r[..., 1])
-    r = np.hypot(s, eps)
-    e = v_r / np.where(r > 0.0, r, 1.0)[..., None]  # |e| <= 1 (no overflow for tiny eps); e = 0 where v_r = 0
-    return -(np.asarray(law.mu(s)) * np.asarray(F_N, dtype=float))[..., None] * e
+    shape, (vx, vy, F, mu) = flat(v_r[..., 0], v_r[..., 1], F_N, law.mu(s))
+    F_R = _regularized_force(np.stack([vx, vy], axis=-1), F, mu, eps)
+    return F_R.reshape(shape + (2,))
 
 
 def friction_force_x(v_rx, F_N, law, eps_v):
@@ -402,10 +479,9 @@ def friction_force_x(v_rx, F_N, law, eps_v):
     Equals ``friction_force`` with v_ry = 0. Zero at v = 0."""
     eps = _eps(eps_v)
     v = np.asarray(v_rx, dtype=float)
-    s = np.abs(v)
-    r = np.hypot(s, eps)
-    e = v / np.where(r > 0.0, r, 1.0)  # |e| <= 1; e = 0 where v = 0
-    return _scalar_or_array(np.asarray(-(np.asarray(law.mu(s)) * np.asarray(F_N, dtype=float)) * e))
+    shape, (vx, F, mu) = flat(v, F_N, law.mu(np.abs(v)))
+    F_R = _regularized_force(np.stack([vx, np.zeros_like(vx)], axis=-1), F, mu, eps)
+    return unflat(np.ascontiguousarray(F_R[:, 0]), shape)
 
 
 def friction_force_x_dv(v_rx, F_N, law, eps_v):
