@@ -46,12 +46,12 @@ def cmd_run(args) -> int:
 
             t0, t1 = animation_window(res.rows, summary)
             export_animation(out, out / "animation.html", t0, t1)
-        except ImportError as exc:
+        except (ImportError, ValueError) as exc:
             print(f"note: animation not exported ({exc})", file=sys.stderr)
     f = summary["dominant_frequency_hz"]
     print(f"{sc.name}: {summary['duration_s']:.3g} s simulated in {res.wall_solve_s:.3g} s "
-          f"(real-time factor {summary['real_time_factor']:.3g}); dominant brake-force frequency "
-          f"{f:.3g} Hz; vibrations grow: {summary['vibrations_grow']}; results in {out}")
+          f"(real-time factor {summary['real_time_factor']:.3g}); dominant vibration frequency "
+          f"{f:.3g} Hz (pad force {summary['brake_force_dominant_frequency_hz']:.3g} Hz); vibrations grow: {summary['vibrations_grow']}; results in {out}")
     return 0
 
 

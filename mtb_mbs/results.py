@@ -182,42 +182,54 @@ def summarize(res, rows: dict) -> dict:
     t = t_all[sl]
     v = rows["v_v"][sl]
     Fb = rows["F_brake"][sl]
+    Fpad = rows["F_pad"][sl]
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
-    mean_F, env_F = envelope(t, Fb, 0.2)
+    # oscillation measures from the pad forces F_Bx left/right, as measured (thesis Fig. 3a):
+    # the antisymmetric frame modes move the two pads in antiphase and barely show in their sum
+    env_pads = [envelope(t, Fpad[:, j], 0.2)[1] for j in range(Fpad.shape[1])]
+    env_F = np.max(np.stack(env_pads), axis=0)
+    j_pad = int(np.argmax([e.max() for e in env_pads]))
     trim = max(1, int(round(0.1 / dt))) if dt > 0 else 0
     if len(t) > 4 * trim + 10:
         env_F = env_F.copy()
         env_F[:trim] = env_F[trim]
         env_F[-trim:] = env_F[-trim - 1]
     psi = rows["q"][sl, :, 2]
-    amp_psi = 0.0
+    env_psi_k = []
     for k in range(4):
         _, e = envelope(t, psi[:, k], 0.2)
         if len(t) > 4 * trim + 10:
-            e = e[trim:-trim]
-        amp_psi = max(amp_psi, float(e.max()))
+            e = e.copy()
+            e[:trim] = e[trim]
+            e[-trim:] = e[-trim - 1]
+        env_psi_k.append(e)
+    env_psi = np.max(np.stack(env_psi_k), axis=0)
+    k_dom = int(np.argmax([e.max() for e in env_psi_k]))
+    amp_psi = float(env_psi.max())
     eps = float(res.model.core.eps_v_m_per_s)
     speed = np.linalg.norm(rows["v_rel"], axis=-1)
     stick = float(np.mean(speed < 2 * eps))
-    # vibration onset: the envelope grows past 10x its initial level and 0.5 % of the mean force
+    # vibration onset: the corner-yaw envelope grows past 10x its initial level (the initial
+    # disturbance); decay: after its maximum the envelope falls below half of it
     onset_v = decay_v = None
     grows = False
     if len(t) > 10:
         n0 = max(1, int(round(0.3 / max(dt, 1e-12))))
-        base = float(np.median(env_F[: min(n0, len(env_F))]))
-        thresh = max(10.0 * base, 5e-3 * max(abs(float(np.mean(Fb))), 1.0))
-        above = np.nonzero(env_F > thresh)[0]
+        base = float(np.median(env_psi[: min(n0, len(env_psi))]))
+        thresh = max(10.0 * base, 1e-7)
+        above = np.nonzero(env_psi > thresh)[0]
         if above.size:
             grows = True
             i_on = int(above[0])
             onset_v = float(v[i_on])
-            i_pk = int(np.argmax(env_F))
-            after = env_F[i_pk:]
-            if i_pk > i_on and after.size and after.min() < 0.5 * env_F[i_pk]:
+            i_pk = int(np.argmax(env_psi))
+            after = env_psi[i_pk:]
+            if i_pk > i_on and after.size and after.min() < 0.5 * env_psi[i_pk]:
                 decay_v = float(v[i_pk])
-    osc = env_F > (0.5 * env_F.max() if env_F.max() > 0 else np.inf)
+    osc = env_psi > (0.5 * env_psi.max() if env_psi.max() > 0 else np.inf)
     i0 = int(osc.nonzero()[0][0]) if osc.any() else 0
-    f_dom = dominant_frequency(t[i0:], Fb[i0:])
+    f_dom = dominant_frequency(t[i0:], psi[i0:, k_dom])
+    f_pad = dominant_frequency(t[i0:], Fpad[i0:, j_pad])
     lin_table = []
     if getattr(res.model, "_contiguous", False) and res.model.drive.u_on_V > 0:
         from mtb_mbs.linearize import velocity_sweep
@@ -243,10 +255,13 @@ def summarize(res, rows: dict) -> dict:
         "solver_steps": int(res.n_steps),
         "rhs_evaluations": int(res.n_eval),
         "frame_mode_hz": float(res.model.frame_mode_hz),
+        # dominant frequency of the vibration (corner yaw) and of the pad (brake) force F_Bx
         "dominant_frequency_hz": f_dom,
+        "brake_force_dominant_frequency_hz": f_pad,
         "brake_force_mean_N": float(np.mean(Fb)),
         "brake_force_peak_to_peak_N": float(np.max(Fb) - np.min(Fb)),
-        "brake_force_max_oscillation_amplitude_N": float(env_F.max()),
+        "pad_force_max_oscillation_amplitude_N": float(env_F.max()),
+        "brake_force_max_oscillation_amplitude_N": float(envelope(t, Fb, 0.2)[1].max()) if len(t) > 1 else 0.0,
         "max_corner_yaw_amplitude_rad": amp_psi,
         "stick_share": stick,
         "vibrations_grow": grows,
@@ -325,7 +340,7 @@ def write_plots(outdir: Path, rows: dict, summary: dict) -> list[Path]:
 
     fig, ax = plt.subplots(figsize=(8, 4))
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
-    Fb = rows["F_brake"]
+    Fb = rows["F_pad"][:, 0]
     m, _ = envelope(t, Fb, 0.2)
     nfft = int(min(1024, max(16, 2 ** int(np.log2(max(len(t) // 8, 16))))))
     if len(t) > nfft:
@@ -333,7 +348,8 @@ def write_plots(outdir: Path, rows: dict, summary: dict) -> list[Path]:
         ax.set_ylim(0, min(200.0, 0.5 / dt))
     ax.set_xlabel("t [s]")
     ax.set_ylabel("f [Hz]")
-    ax.set_title(f"brake force spectrogram (dominant {summary.get('dominant_frequency_hz', float('nan')):.1f} Hz)")
+    ax.set_title(f"left pad force F_Bx spectrogram (dominant {summary.get('brake_force_dominant_frequency_hz', float('nan')):.1f} Hz; "
+                 f"corner yaw {summary.get('dominant_frequency_hz', float('nan')):.1f} Hz)")
     fig.tight_layout()
     save(fig, "spectrogram.png")
 
