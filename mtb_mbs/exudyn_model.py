@@ -277,33 +277,37 @@ class MbsModel:
         return mc.evaluate(self.core, np.asarray(q, float).reshape(4, 3), np.asarray(qd, float).reshape(4, 3),
                            np.asarray(phi, float).reshape(4), self.drive.v(t), self.drive.u(t))
 
+    def _rates(self, t: float, q, qd, phi):
+        """(Q (12,), φ̇ (4,)) at time t: ``model_core.evaluate_rates`` (hot path)."""
+        self.n_eval += 1
+        dr = self.drive
+        return mc.evaluate_rates(self.core, q, qd, phi, dr.v(t), dr.u(t), flat=True)
+
     def _ode1_rhs(self, mbs, t, itemNumber, x):
         sd = mbs.systemData
-        q = np.asarray(sd.GetODE2Coordinates(configuration=_CUR))
-        qd = np.asarray(sd.GetODE2Coordinates_t(configuration=_CUR))
+        q = np.asarray(sd.GetODE2Coordinates(configuration=_CUR), dtype=float)
+        qd = np.asarray(sd.GetODE2Coordinates_t(configuration=_CUR), dtype=float)
         if not self._contiguous:
             q, qd = q[self.idx2], qd[self.idx2]
-        phi = np.asarray(x)
-        ev = self.evaluate(t, q, qd, phi)
+        phi = np.array(x, dtype=float)  # own copy: part of the cache key
+        Q, phidot = self._rates(t, q, qd, phi)
         if self.options.use_cache:
-            self._cache_key = (t, q, qd, phi.copy())
-            self._cache_Q = ev.Q.reshape(12)
-        return ev.phidot
+            # exact match of the stage state (bytes: NaN-safe, no tolerance)
+            self._cache_key = (t, q.tobytes(), qd.tobytes(), phi.tobytes())
+            self._cache_Q = Q
+        return phidot
 
     def _ode2_force(self, mbs, t, itemNumber, q, q_t):
-        q = np.asarray(q)
-        qd = np.asarray(q_t)
-        key = self._cache_key
-        if key is not None and key[0] == t and np.array_equal(key[1], q) and np.array_equal(key[2], qd):
-            phi = np.asarray(mbs.systemData.GetODE1Coordinates(configuration=_CUR))
-            if not self._contiguous:
-                phi = phi[self.idx1]
-            if np.array_equal(key[3], phi):
-                return self._cache_Q
-        phi = np.asarray(mbs.systemData.GetODE1Coordinates(configuration=_CUR))
+        q = np.asarray(q, dtype=float)
+        qd = np.asarray(q_t, dtype=float)
+        phi = np.asarray(mbs.systemData.GetODE1Coordinates(configuration=_CUR), dtype=float)
         if not self._contiguous:
             phi = phi[self.idx1]
-        return self.evaluate(t, q, qd, phi).Q.reshape(12)
+        key = self._cache_key
+        if (key is not None and key[0] == t and key[1] == q.tobytes() and key[2] == qd.tobytes()
+                and key[3] == phi.tobytes()):
+            return self._cache_Q
+        return self._rates(t, q, qd, phi)[0]
 
     # ------------------------------------------------------------------ state
     def get_state(self, configuration=_CUR):

@@ -16,22 +16,28 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from electromagnetics.airgap import air_gap, air_gap_dyy
-from electromagnetics.circuit import full_circuit_rates, quarter_circuit_rate
-from electromagnetics.forces import attraction, lateral_force
+import math
+
+from electromagnetics._jit import njit
+from electromagnetics.airgap import air_gap, air_gap_dyy, air_gap_k
+from electromagnetics.circuit import full_circuit_row_k, quarter_circuit_k, quarter_equivalent
+from electromagnetics.forces import attraction_k, lateral_force_k
 from electromagnetics.mec import (
     effective_reluctance,
-    element_fluxes,
+    effective_reluctance_k,
+    element_flux_k,
+    element_reluctance_k,
     element_reluctances,
     iron_reluctances,
     motional_reluctance,
+    motional_reluctance_k,
     motional_weights,
 )
 from electromagnetics.params import AirGap, MagnetCircuit, SupplyCircuit
 from electromagnetics.steady import steady_state_full, steady_state_quarter
 from geometry.layout import element_layout_arrays
 
-from .friction import friction_force, friction_force_x
+from .friction import mu_k, regularized_force_k
 from .params import BrakeParams
 
 KINEMATICS = ("exact", "linear")
@@ -169,6 +175,215 @@ class CoreEval:
     extra: dict = field(default_factory=dict)
 
 
+# ---------------------------------------------------------------- jitted kernels
+# A CoreModel resolved for the kernels ("pack"): geo (6, n_c) rows xi, eta,
+# area, R_fe, w, preload; par (17,) floats; flags (4,) ints.
+_P_S0, _P_SH, _P_YH, _P_RVINF, _P_VE, _P_N, _P_G, _P_R14, _P_R23, _P_RW, _P_FRAC, _P_REL, _P_EPS = range(13)
+_P_LAW = 13  # 4 parameters of friction.mu_k
+_F_KIN, _F_CIRC, _F_FRIC, _F_LAW = range(4)  # kinematics 0 exact/1 linear; circuit 0 full/1 quarter;
+# friction 0 off/1 in-plane/2 x-only; law kind of friction.mu_k, -1: μ evaluated in Python (e.g. TabulatedLaw)
+
+
+@njit
+def _stage1(geo, par, flags, q, qd, phi, v):
+    """Kinematics (MODEL §1), gaps, reluctances, fluxes, magnetic forces (§3),
+    relative velocities and the slip speed the friction law sees, per contact."""
+    m = q.shape[0]
+    n = geo.shape[1]
+    xi, eta, area, Rfe, w, pre = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
+    s0, sh, yh = par[_P_S0], par[_P_SH], par[_P_YH]
+    kin, fric = flags[_F_KIN], flags[_F_FRIC]
+    dy = np.empty((m, n))
+    gap = np.empty((m, n))
+    R = np.empty((m, n))
+    R_eff = np.empty(m)
+    phi_e = np.empty((m, n))
+    F_z = np.empty((m, n))
+    F_y = np.empty((m, n))
+    F_N = np.empty((m, n))
+    ud = np.empty((m, n, 2))
+    v_r = np.empty((m, n, 2))
+    rho_x = np.empty((m, n))
+    rho_y = np.empty((m, n))
+    slip = np.empty((m, n))
+    for j in range(m):
+        y, psi = q[j, 1], q[j, 2]
+        xd, yd, psid = qd[j, 0], qd[j, 1], qd[j, 2]
+        vj = v[j] if v.size > 1 else v[0]
+        c = math.cos(psi)
+        s = math.sin(psi)
+        for e in range(n):
+            if kin == 0:  # exact: r_C = r_k + A(ψ)(ξ, η)
+                rx = xi[e] * c - eta[e] * s
+                ry = xi[e] * s + eta[e] * c
+                dy[j, e] = y + ry
+                ud[j, e, 0] = xd - psid * ry
+                ud[j, e, 1] = yd + psid * rx
+            else:  # linear: u_x = x − ηψ, u_y = y + ξψ
+                rx = xi[e]
+                ry = eta[e]
+                dy[j, e] = y + eta[e] + xi[e] * psi
+                ud[j, e, 0] = xd - eta[e] * psid
+                ud[j, e, 1] = yd + xi[e] * psid
+            rho_x[j, e] = rx
+            rho_y[j, e] = ry
+            gap[j, e] = air_gap_k(dy[j, e], 0.0, s0, sh, yh)
+            R[j, e] = element_reluctance_k(gap[j, e], area[e], Rfe[e])
+        Rv = motional_reluctance_k(vj, par[_P_RVINF], par[_P_VE])
+        R_eff[j] = effective_reluctance_k(R[j], w, Rv)
+        for e in range(n):
+            phi_e[j, e] = element_flux_k(phi[j], R[j, e], w[e], Rv, R_eff[j])
+            F_z[j, e] = attraction_k(phi_e[j, e], area[e])
+            F_y[j, e] = lateral_force_k(F_z[j, e], dy[j, e], sh, yh)
+            F_N[j, e] = F_z[j, e] + pre[e]
+            v_r[j, e, 0] = ud[j, e, 0] + vj
+            v_r[j, e, 1] = ud[j, e, 1]
+            if fric == 1:
+                slip[j, e] = math.hypot(v_r[j, e, 0], v_r[j, e, 1])
+            else:
+                slip[j, e] = abs(v_r[j, e, 0])
+    return dy, gap, R, R_eff, phi_e, F_z, F_y, F_N, ud, v_r, rho_x, rho_y, slip
+
+
+@njit
+def _mu(par, flags, slip):
+    """μ at the slip speeds for a law with a kernel (friction.mu_k)."""
+    mu = np.zeros(slip.shape)
+    if flags[_F_FRIC] != 0:
+        kind = flags[_F_LAW]
+        p0, p1, p2, p3 = par[_P_LAW], par[_P_LAW + 1], par[_P_LAW + 2], par[_P_LAW + 3]
+        for j in range(slip.shape[0]):
+            for e in range(slip.shape[1]):
+                mu[j, e] = mu_k(kind, p0, p1, p2, p3, slip[j, e])
+    return mu
+
+
+@njit
+def _stage2(par, flags, phi, u, mu, F_y, F_N, ud, v_r, rho_x, rho_y, R_eff):
+    """Friction (MODEL §4), contact forces, generalized forces Q on (x, y, ψ),
+    contact power (thesis Eq. 4) and the circuit rates (§3)."""
+    m, n = F_y.shape
+    fric = flags[_F_FRIC]
+    eps = par[_P_EPS]
+    F_R = np.zeros((m, n, 2))
+    F_point = np.empty((m, n, 2))
+    Q = np.zeros((m, 3))
+    P = np.empty((m, n))
+    for j in range(m):
+        for e in range(n):
+            if fric == 1:
+                F_R[j, e, 0], F_R[j, e, 1] = regularized_force_k(v_r[j, e, 0], v_r[j, e, 1], F_N[j, e], mu[j, e], eps)
+            elif fric == 2:
+                F_R[j, e, 0] = regularized_force_k(v_r[j, e, 0], 0.0, F_N[j, e], mu[j, e], eps)[0]
+            px = F_R[j, e, 0]
+            py = F_R[j, e, 1] + F_y[j, e]
+            F_point[j, e, 0] = px
+            F_point[j, e, 1] = py
+            Q[j, 0] += px
+            Q[j, 1] += py
+            Q[j, 2] += rho_x[j, e] * py - rho_y[j, e] * px
+            P[j, e] = px * ud[j, e, 0] + py * ud[j, e, 1]
+    N, G = par[_P_N], par[_P_G]
+    if flags[_F_CIRC] == 0:
+        phidot = np.empty(4)
+        i = np.empty(2)
+        full_circuit_row_k(phi, R_eff, u[0], N, G, par[_P_R14], par[_P_R23], par[_P_RW], phidot, i)
+    else:
+        phidot = np.empty(m)
+        i = np.empty(m)
+        for j in range(m):
+            phidot[j], i[j] = quarter_circuit_k(phi[j], R_eff[j], u[j] if u.size > 1 else u[0], N, G,
+                                                par[_P_FRAC], par[_P_REL])
+    return F_R, F_point, Q, P, phidot, i
+
+
+@njit
+def _evaluate_kernel(geo, par, flags, q, qd, phi, v, u):
+    dy, gap, R, R_eff, phi_e, F_z, F_y, F_N, ud, v_r, rho_x, rho_y, slip = _stage1(geo, par, flags, q, qd, phi, v)
+    mu = _mu(par, flags, slip)
+    F_R, F_point, Q, P, phidot, i = _stage2(par, flags, phi, u, mu, F_y, F_N, ud, v_r, rho_x, rho_y, R_eff)
+    return dy, gap, R, R_eff, phi_e, F_z, F_y, F_N, ud, v_r, F_R, F_point, Q, phidot, i, P
+
+
+@njit
+def _rates_kernel(geo, par, flags, q, qd, phi, v, u):
+    dy, gap, R, R_eff, phi_e, F_z, F_y, F_N, ud, v_r, rho_x, rho_y, slip = _stage1(geo, par, flags, q, qd, phi, v)
+    mu = _mu(par, flags, slip)
+    F_R, F_point, Q, P, phidot, i = _stage2(par, flags, phi, u, mu, F_y, F_N, ud, v_r, rho_x, rho_y, R_eff)
+    return Q, phidot
+
+
+@njit
+def _rates_flat_kernel(geo, par, flags, q, qd, phi, v_v, u_B):
+    """Fast entry for scalar inputs and contiguous q, q̇ of any shape with 3m
+    values: returns one array (Q.ravel(), φ̇) of length 4m (full circuit)."""
+    m = phi.size
+    Q, phidot = _rates_kernel(geo, par, flags, q.reshape((m, 3)), qd.reshape((m, 3)), phi,
+                              np.full(1, v_v), np.full(1, u_B))
+    out = np.empty(3 * m + phidot.size)
+    out[:3 * m] = Q.reshape(3 * m)
+    out[3 * m:] = phidot
+    return out
+
+
+class _Pack:
+    __slots__ = ("geo", "par", "flags", "law", "m")
+
+    def __init__(self, core: CoreModel):
+        cs = core.contacts
+        self.geo = np.ascontiguousarray(np.stack([np.asarray(a, dtype=float).reshape(-1) for a in (
+            cs.xi_m, cs.eta_m, cs.area_m2, cs.R_fe_per_H, cs.w_motional, cs.preload_N)]))
+        frac, R_el = quarter_equivalent(core.supply)
+        R14, R23 = core.supply.branch_resistances
+        mg, ag = core.magnet, core.air_gap
+        kind = getattr(core.law, "mu_kind", None)
+        lp = tuple(core.law.mu_params) if kind is not None else (0.0, 0.0, 0.0, 0.0)
+        self.par = np.array([ag.s0_m, ag.s_h_m, ag.y_h_m, mg.Rv_inf_per_H, mg.v_e_m_per_s, mg.turns, mg.G_S,
+                             R14, R23, core.supply.R_w_ohm, frac, R_el, core.eps_v_m_per_s, *lp], dtype=float)
+        fric = 0 if not core.friction_on else (1 if core.lateral_friction else 2)
+        if fric:
+            from .friction import _eps
+            _eps(core.eps_v_m_per_s)  # the same check as friction_force
+        self.flags = np.array([KINEMATICS.index(core.kinematics), CIRCUITS.index(core.circuit), fric,
+                               -1 if kind is None else int(kind)], dtype=np.int64)
+        self.law = core.law if (fric and kind is None) else None  # μ evaluated in Python
+        self.m = 4 if core.circuit == "full" else -1
+
+
+def _pack(core: CoreModel) -> _Pack:
+    """The kernel arguments of a CoreModel, resolved once and cached on it."""
+    pk = core.__dict__.get("_kernel_pack")
+    if pk is None:
+        pk = _Pack(core)
+        object.__setattr__(core, "_kernel_pack", pk)
+    return pk
+
+
+def _state(pk: _Pack, q, qd, phi, v_v, u_B):
+    q = np.ascontiguousarray(q, dtype=float)
+    m = q.shape[0] if q.ndim == 2 else q.size // 3
+    if q.ndim != 2 or q.shape[1] != 3 or (pk.m > 0 and m != pk.m):
+        raise ValueError(f"q: shape {q.shape}, expected ({pk.m if pk.m > 0 else 'm'}, 3)")
+    q = q.reshape(m, 3)
+    qd = np.ascontiguousarray(qd, dtype=float).reshape(m, 3)
+    phi = np.ascontiguousarray(phi, dtype=float).reshape(m)
+    v = np.ascontiguousarray(v_v, dtype=float).reshape(-1)
+    u = np.ascontiguousarray(u_B, dtype=float).reshape(-1)
+    for name, a in (("v_v", v), ("u_B", u)):
+        if a.size != 1 and (a.size != m or pk.m > 0):
+            raise ValueError(f"{name}: size {a.size}, expected a scalar" + ("" if pk.m > 0 else f" or ({m},)"))
+    return q, qd, phi, v, u
+
+
+def _two_pass(pk: _Pack, q, qd, phi, v, u):
+    """Both stages with μ evaluated in Python (laws without a kernel)."""
+    s1 = _stage1(pk.geo, pk.par, pk.flags, q, qd, phi, v)
+    dy, gap, R, R_eff, phi_e, F_z, F_y, F_N, ud, v_r, rho_x, rho_y, slip = s1
+    mu = np.ascontiguousarray(np.broadcast_to(np.asarray(pk.law.mu(slip), dtype=float), slip.shape))
+    F_R, F_point, Q, P, phidot, i = _stage2(pk.par, pk.flags, phi, u, mu, F_y, F_N, ud, v_r, rho_x, rho_y, R_eff)
+    return dy, gap, R, R_eff, phi_e, F_z, F_y, F_N, ud, v_r, F_R, F_point, Q, phidot, i, P
+
+
 def contact_kinematics(core: CoreModel, q, qd):
     """Lateral offsets dy (m,n_c), contact velocities u̇ (m,n_c,2) and moment arms
     (rho_x, rho_y) (m,n_c) of the contact points.
@@ -177,24 +392,12 @@ def contact_kinematics(core: CoreModel, q, qd):
     moment arms (ξ, η) so that Q_ψ = ξF_y − ηF_x is the virtual work of the
     linearized kinematics.
     """
-    q = np.asarray(q, dtype=float)
-    qd = np.asarray(qd, dtype=float)
-    cs = core.contacts
-    x, y, psi = q[:, 0:1], q[:, 1:2], q[:, 2:3]
-    xd, yd, psid = qd[:, 0:1], qd[:, 1:2], qd[:, 2:3]
-    xi, eta = cs.xi_m, cs.eta_m
-    if core.kinematics == "exact":
-        c, s = np.cos(psi), np.sin(psi)
-        rho_x = xi * c - eta * s
-        rho_y = xi * s + eta * c
-        dy = y + rho_y
-        u_dot = np.stack([xd - psid * rho_y, yd + psid * rho_x], axis=-1)
-    else:
-        rho_x = np.broadcast_to(xi, (q.shape[0], xi.size))
-        rho_y = np.broadcast_to(eta, (q.shape[0], xi.size))
-        dy = y + eta + xi * psi
-        u_dot = np.stack([xd - eta * psid, yd + xi * psid], axis=-1)
-    return dy, u_dot, rho_x, rho_y
+    pk = _pack(core)
+    q = np.ascontiguousarray(q, dtype=float)
+    m = q.shape[0]
+    qd = np.ascontiguousarray(qd, dtype=float).reshape(m, 3)
+    s1 = _stage1(pk.geo, pk.par, pk.flags, q, qd, np.zeros(m), np.zeros(1))
+    return s1[0], s1[8], s1[10], s1[11]
 
 
 def magnet_reluctances(core: CoreModel, dy, v_v):
@@ -208,42 +411,45 @@ def magnet_reluctances(core: CoreModel, dy, v_v):
 
 
 def evaluate(core: CoreModel, q, qd, phi, v_v: float, u_B: float) -> CoreEval:
-    """All contact, magnetic and circuit quantities at one state (MODEL §3-4)."""
-    cs = core.contacts
-    dy, u_dot, rho_x, rho_y = contact_kinematics(core, q, qd)
-    gap, R, R_eff, Rv = magnet_reluctances(core, dy, v_v)
-    phi = np.asarray(phi, dtype=float)
-    phi_e = element_fluxes(phi, R, cs.w_motional, Rv, R_eff)
-    F_z = attraction(phi_e, cs.area_m2)
-    F_y = lateral_force(F_z, dy, core.air_gap)
-    F_N = F_z + cs.preload_N
-    v_r = u_dot.copy()
-    v_r[..., 0] += v_v
-    if not core.friction_on:
-        F_R = np.zeros_like(v_r)
-    elif core.lateral_friction:
-        F_R = friction_force(v_r, F_N, core.law, core.eps_v_m_per_s)
+    """All contact, magnetic and circuit quantities at one state (MODEL §3-4).
+
+    q, q̇ (m, 3), φ (m,); v_v, u_B scalars (quarter circuit: also (m,) per row).
+    """
+    pk = _pack(core)
+    args = _state(pk, q, qd, phi, v_v, u_B)
+    if pk.law is None:
+        out = _evaluate_kernel(pk.geo, pk.par, pk.flags, *args)
     else:
-        F_R = np.zeros_like(v_r)
-        F_R[..., 0] = friction_force_x(v_r[..., 0], F_N, core.law, core.eps_v_m_per_s)
-    F_point = F_R.copy()
-    F_point[..., 1] += F_y
-    Q = np.stack(
-        [
-            F_point[..., 0].sum(axis=-1),
-            F_point[..., 1].sum(axis=-1),
-            np.sum(rho_x * F_point[..., 1] - rho_y * F_point[..., 0], axis=-1),
-        ],
-        axis=-1,
-    )
-    if core.circuit == "full":
-        phidot, i = full_circuit_rates(phi, R_eff, u_B, core.magnet, core.supply)
+        out = _two_pass(pk, *args)
+    return CoreEval(*out)
+
+
+def evaluate_rates(core: CoreModel, q, qd, phi, v_v: float, u_B: float, *, flat: bool = False):
+    """Only what an integrator needs: (Q (m, 3), φ̇ (m,)), from the same kernels
+    as :func:`evaluate`. flat=True: (Q.ravel() (3m,), φ̇) as views of one array;
+    q, q̇ may then also be given flat (3m,)."""
+    pk = core.__dict__.get("_kernel_pack") or _pack(core)
+    if (pk.law is None and type(q) is np.ndarray and type(qd) is np.ndarray and type(phi) is np.ndarray
+            and q.size == 3 * phi.size and qd.size == q.size and (pk.m < 0 or phi.size == 4)
+            and q.dtype == _F64 and qd.dtype == _F64 and phi.dtype == _F64 and phi.ndim == 1
+            and q.flags.c_contiguous and qd.flags.c_contiguous and phi.flags.c_contiguous
+            and (flat or q.ndim == 2)):
+        out = _rates_flat_kernel(pk.geo, pk.par, pk.flags, q, qd, phi, float(v_v), float(u_B))
+        n3 = q.size
+        return (out[:n3], out[n3:]) if flat else (out[:n3].reshape(-1, 3), out[n3:])
+    if flat:
+        q = np.asarray(q, dtype=float).reshape(-1, 3)
+        qd = np.asarray(qd, dtype=float).reshape(-1, 3)
+    args = _state(pk, q, qd, phi, v_v, u_B)
+    if pk.law is None:
+        Q, phidot = _rates_kernel(pk.geo, pk.par, pk.flags, *args)
     else:
-        phidot, i = quarter_circuit_rate(phi, R_eff, u_B, core.magnet, core.supply)
-        phidot = np.atleast_1d(phidot)
-        i = np.atleast_1d(i)
-    P_contact = np.sum(F_point * u_dot, axis=-1)
-    return CoreEval(dy, gap, R, R_eff, phi_e, F_z, F_y, F_N, u_dot, v_r, F_R, F_point, Q, phidot, i, P_contact)
+        out = _two_pass(pk, *args)
+        Q, phidot = out[12], out[13]
+    return (Q.reshape(-1), phidot) if flat else (Q, phidot)
+
+
+_F64 = np.dtype(np.float64)
 
 
 def steady_flux(core: CoreModel, q, v_v: float, u_B: float):
