@@ -24,12 +24,12 @@ from geometry.frame_fe import pivot_transform, yaw_influence_block
 from geometry.modal import mass_matrix
 
 from mtb_mbs import model_core as mc
-from mtb_mbs.reduced.common import (check_velocity, frame_mode_data, one_contact,
+from mtb_mbs.reduced.common import (SteadyStateCache, check_velocity, frame_mode_data, one_contact,
                                     power_split, resolve_params, slip_speed)
 from mtb_mbs.stability.steady import quasi_steady_state
 
 
-class BrakeFrameModel:
+class BrakeFrameModel(SteadyStateCache):
     """See module docstring.  ``rhs`` is vectorized: x (12,) or (12, N)."""
 
     n_mech = 4
@@ -107,15 +107,6 @@ class BrakeFrameModel:
         if x_guess is None:
             x_guess = np.concatenate([np.zeros(8), self._phi_ref])
         return quasi_steady_state(self, v, x_guess)
-
-    def steady_cached(self, v_v):
-        cache = self.__dict__.setdefault("_x0_cache", {})
-        key = float(v_v)
-        if key not in cache:
-            if len(cache) > 256:
-                cache.clear()
-            cache[key] = self.steady_state(key)
-        return cache[key]
 
     # -- analysis hooks ------------------------------------------------------
     def power_terms(self, X, v_v):

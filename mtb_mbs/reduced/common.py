@@ -212,7 +212,21 @@ def power_split(core: mc.CoreModel, ev: mc.CoreEval, ev0: mc.CoreEval):
     return out
 
 
-class QuarterModel:
+class SteadyStateCache:
+    """Memoized quasi-steady states per velocity (shared by the reduced models)."""
+
+    def steady_cached(self, v_v):
+        """Quasi-steady state, memoized per velocity."""
+        cache = self.__dict__.setdefault("_x0_cache", {})
+        key = float(v_v)
+        if key not in cache:
+            if len(cache) > 256:
+                cache.clear()
+            cache[key] = self.steady_state(key)
+        return cache[key]
+
+
+class QuarterModel(SteadyStateCache):
     """One corner magnet yawing about pivot O (minimal and corner model).
 
     State x = (α, α̇, φ):
@@ -270,15 +284,6 @@ class QuarterModel:
             x_guess = np.array([0.0, 0.0, self._phi_ref])
         return quasi_steady_state(self, v, x_guess)
 
-    def steady_cached(self, v_v):
-        """Quasi-steady state, memoized per velocity."""
-        cache = self.__dict__.setdefault("_x0_cache", {})
-        key = float(v_v)
-        if key not in cache:
-            if len(cache) > 256:
-                cache.clear()
-            cache[key] = self.steady_state(key)
-        return cache[key]
 
     # -- analysis hooks ------------------------------------------------------
     def power_terms(self, X, v_v):
