@@ -429,7 +429,7 @@ def evaluate_rates(core: CoreModel, q, qd, phi, v_v: float, u_B: float, *, flat:
     as :func:`evaluate`. flat=True: (Q.ravel() (3m,), φ̇) as views of one array;
     q, q̇ may then also be given flat (3m,)."""
     pk = core.__dict__.get("_kernel_pack") or _pack(core)
-    if (pk.law is None and type(q) is np.ndarray and type(qd) is np.ndarray and type(phi) is np.ndarray
+    if (pk.law is None and type(v_v) in _SCALARS and type(u_B) in _SCALARS and type(q) is np.ndarray and type(qd) is np.ndarray and type(phi) is np.ndarray
             and q.size == 3 * phi.size and qd.size == q.size and (pk.m < 0 or phi.size == 4)
             and q.dtype == _F64 and qd.dtype == _F64 and phi.dtype == _F64 and phi.ndim == 1
             and q.flags.c_contiguous and qd.flags.c_contiguous and phi.flags.c_contiguous
@@ -450,6 +450,7 @@ def evaluate_rates(core: CoreModel, q, qd, phi, v_v: float, u_B: float, *, flat:
 
 
 _F64 = np.dtype(np.float64)
+_SCALARS = (float, int, np.float64)
 
 
 def steady_flux(core: CoreModel, q, v_v: float, u_B: float):

@@ -116,6 +116,10 @@ def test_quarter_rows_linear_kinematics():
     Q, phidot = mc.evaluate_rates(core, q, qd, phi, 10.0, 110.0)
     np.testing.assert_array_equal(Q, ev.Q)
     np.testing.assert_array_equal(phidot, ev.phidot)
+    u_rows = np.linspace(0.0, 110.0, m)  # per-row supply voltage (quarter rows only)
+    _, phidot_rows = mc.evaluate_rates(core, q, qd, phi, 10.0, u_rows)
+    for j in (0, m - 1):
+        assert phidot_rows[j] == mc.evaluate(core, q[j:j + 1], qd[j:j + 1], phi[j:j + 1], 10.0, u_rows[j]).phidot[0]
 
 
 def test_law_without_kernel_two_pass():
