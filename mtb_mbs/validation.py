@@ -252,6 +252,45 @@ def _mode_pair(ev, T, shape_q):
     return complex(ev.eigvals[best]), float(mac_best)
 
 
+def _frame_mode_label(ev, T, modes) -> str:
+    """The undamped frame mode (magnets attracted, ``derived.attracted_modes``)
+    closest (MAC) to the critical pair's corner shape, e.g. '19.1 Hz S-S (MAC 0.93)'."""
+    if ev.crit is None:
+        return "none"
+    vq = T @ ev.eigvecs[:T.shape[1], ev.crit]
+    S = np.asarray(modes.shapes, float)
+    mac = np.abs(S.T @ vq) ** 2 / (np.sum(S * S, axis=0) * np.vdot(vq, vq).real)
+    k = int(np.argmax(mac))
+    return f"{modes.freq_hz[k]:.1f} Hz {modes.labels[k]} (MAC {mac[k]:.2f})"
+
+
+def _tracked_re(e, cfg, fm, v, x0=None):
+    """(Re λ, f) of the pair of ``e`` that matches (MAC) the brake frame model's
+    critical mode at v."""
+    ef = eigen_analysis(fm, v)
+    r = eigen_analysis(e, v, x0)
+    lam, _ = _mode_pair(r, cfg.T, fm.T @ ef.eigvecs[:4, ef.crit])
+    return lam.real, lam.imag / (2 * np.pi)
+
+
+def _tracked_hopf(e, cfg, fm, sw, tol_kmh: float = 0.01) -> list:
+    """Zero crossings of Re λ of the MAC-tracked 28 Hz pair along the sweep
+    (Brent refinement): the Hopf points of the frame-model mode itself."""
+    from scipy.optimize import brentq
+
+    re = np.array([_tracked_re(e, cfg, fm, v, x0)[0] for v, x0 in zip(sw.v_v, sw.x0)])
+    out = []
+    for j in range(len(re) - 1):
+        a, b = re[j], re[j + 1]
+        if np.sign(a) == np.sign(b) or a == 0:
+            continue
+        g = lambda v: _tracked_re(e, cfg, fm, v)[0]   # noqa: E731
+        vh = brentq(g, min(sw.v_v[j], sw.v_v[j + 1]), max(sw.v_v[j], sw.v_v[j + 1]), xtol=0.2 * tol_kmh * KMH)
+        out.append({"v_kmh": vh / KMH, "freq_hz": float(_tracked_re(e, cfg, fm, vh)[1]),
+                    "kind": "loss" if a < 0 < b else "regain"})
+    return out
+
+
 @dataclass
 class ChainResult:
     variant: str
@@ -275,6 +314,9 @@ def run_chain(overrides: dict, velocities_kmh=(3.0, 10.0, 35.0), grid_kmh=None, 
     p = load_params(overrides=overrides or None)
     steps, fm = chain_steps(p)
     grid_kmh = velocity_grid_kmh(60.0, 1.0, 24) if grid_kmh is None else np.asarray(grid_kmh)
+    from mtb_mbs.derived import attracted_modes
+
+    modes = attracted_modes(p)
     shapes = {}
     for vk in velocities_kmh:
         ef = eigen_analysis(fm, vk * KMH)
@@ -287,10 +329,12 @@ def run_chain(overrides: dict, velocities_kmh=(3.0, 10.0, 35.0), grid_kmh=None, 
         for vk in velocities_kmh:
             r = eigen_analysis(e, vk * KMH)
             row["crit"].append((r.crit_real, r.crit_freq_hz))
+            row.setdefault("crit_mode", []).append(_frame_mode_label(r, cfg.T, modes))
             lam, mac = _mode_pair(r, cfg.T, shapes[vk])
             row["frame_mode"].append((lam.real, lam.imag / (2 * np.pi), mac))
         sw = velocity_sweep(e, grid_kmh * KMH)
         row["hopf"] = [h.as_dict() for h in find_hopf_points(e, sw)]
+        row["frame_mode_hopf"] = _tracked_hopf(e, cfg, fm, sw)
         row["max_real_sweep"] = float(np.max(sw.max_real))
         sweeps[lab] = (sw.v_kmh, sw.max_real)
         rows.append(row)
@@ -318,8 +362,9 @@ def run_chain(overrides: dict, velocities_kmh=(3.0, 10.0, 35.0), grid_kmh=None, 
                        rows=rows, sweeps=sweeps, checks=checks), steps, fm
 
 
-def limit_cycle_comparison(overrides: dict, v_kmh: float, t_end_s: float = 6.0, kick_rad: float = 5e-3,
-                           step_labels=(CHAIN_STEPS[0], CHAIN_STEPS[1], CHAIN_STEPS[4])) -> dict:
+def limit_cycle_comparison(overrides: dict, v_kmh: float, t_end_s: float = 12.0, kick_rad: float = 30e-3,
+                           step_labels=(CHAIN_STEPS[0], CHAIN_STEPS[1], CHAIN_STEPS[2], CHAIN_STEPS[4],
+                                        CHAIN_STEPS[5])) -> dict:
     """Post-critical yaw amplitude of corner 1 (half peak-to-peak of ψ₁ in the
     last second) after the same initial kick: the brake frame model's critical
     mode scaled to ψ₁ = kick_rad, mapped to the corners by q = T β; every step
@@ -355,6 +400,28 @@ def limit_cycle_comparison(overrides: dict, v_kmh: float, t_end_s: float = 6.0, 
     return out
 
 
+def contact_stiffness_diagnostic(params) -> dict:
+    """Why '+ translations' moves the yaw mode: the magnetic lateral stiffness
+    (``model_core.magnetic_lateral_stiffness``) of one fictitious contact at
+    ξ_C couples y and ψ (k ξ_C), the distributed symmetric magnet does not
+    (Σ k_e ξ_e = 0); both have the same yaw stiffness about the pivot.
+    Returns the (y, ψ) blocks and the undamped 12-DOF frequencies with each."""
+    import scipy.linalg as sl
+    from mtb_mbs.derived import frame_matrices
+
+    fm = make_model("frame", params, lateral_friction=False)
+    mats = frame_matrices(params)
+    out = {}
+    for lab, core in (("one contact", fm.core),
+                      ("distributed", replace(fm.core, contacts=mc.contacts_from_params(params)))):
+        phi = mc.steady_flux(core, np.zeros((4, 3)), 1e-9, float(params.supply.u_B_V))
+        K = mc.magnetic_lateral_stiffness(core, phi)
+        w2 = sl.eigh(mats.K_f + mats.K_pad + K, mats.M, eigvals_only=True)
+        out[lab] = {"k_yy_N_m": float(K[1, 1]), "k_ypsi_N_rad": float(K[1, 2]), "k_psipsi_Nm_rad": float(K[2, 2]),
+                    "freq_hz": (np.sqrt(np.clip(w2, 0, None)) / (2 * np.pi))[:6].tolist()}
+    return out
+
+
 # ------------------------------------------------------------------ driver
 @dataclass
 class ValidationReport:
@@ -364,6 +431,7 @@ class ValidationReport:
     cycle: dict | None
     quick: bool
     wall_s: float
+    diagnostic: dict | None = None
 
     @property
     def passed(self) -> bool:
@@ -373,6 +441,7 @@ class ValidationReport:
         return {"passed": self.passed, "quick": self.quick, "wall_s": self.wall_s,
                 "checks": [c.as_dict() for c in self.checks],
                 "chains": [_chain_dict(c) for c in self.chains],
+                "contact_stiffness_diagnostic": self.diagnostic,
                 "limit_cycle": None if self.cycle is None else {
                     "v_kmh": self.cycle["v_kmh"], "t_end_s": self.cycle["t_end_s"],
                     "kick_rad": self.cycle["kick_rad"], "overrides": self.cycle.get("overrides"),
@@ -399,7 +468,7 @@ def run_validation(quick: bool = False, progress: bool = True, cycle: bool | Non
     vel = (10.0, 40.0) if quick else (3.0, 10.0, 15.0, 40.0, 100.0)
     variants = [v for v in VARIANTS if v.label == "reference"] if quick else list(VARIANTS)
     grid = velocity_grid_kmh(60.0, 1.0, 24 if quick else 60)
-    solvers = (("DOPRI5", 1e-10),) if quick else (("DOPRI5", 1e-10), ("ODE23", 1e-9))
+    solvers = (("DOPRI5", 1e-10),) if quick else (("DOPRI5", 1e-10), ("ODE23", 1e-8))
     t_v = (10.0,) if quick else (10.0, 40.0)
     chains = CHAIN_VARIANTS[1:] if quick else CHAIN_VARIANTS
     cycle = (not quick) if cycle is None else cycle
@@ -437,8 +506,9 @@ def run_validation(quick: bool = False, progress: bool = True, cycle: bool | Non
         cyc["overrides"] = ov
         bar.update(1)
     bar.close()
+    diag = contact_stiffness_diagnostic(load_params())
     return ValidationReport(checks=checks, cases=cases, chains=chain_results, cycle=cyc, quick=quick,
-                            wall_s=time.perf_counter() - t0)
+                            wall_s=time.perf_counter() - t0, diagnostic=diag)
 
 
 # ------------------------------------------------------------------ output
@@ -455,13 +525,14 @@ def format_table(checks) -> str:
 def format_chain(c: ChainResult) -> str:
     vs = c.velocities_kmh
     head = "| step | " + " | ".join(f"28 Hz mode @ {v:g} km/h: Re λ [1/s], f [Hz]" for v in vs) + \
-           " | critical pair @ " + ", ".join(f"{v:g}" for v in vs) + " km/h | Hopf points [km/h] | max Re λ, 60→1 km/h |"
-    lines = [head, "|" + "---|" * (len(vs) + 4)]
+           " | critical pair @ " + ", ".join(f"{v:g}" for v in vs) + " km/h [nearest undamped frame mode] | Hopf points of the 28 Hz mode [km/h] | Hopf points, any mode [km/h] | max Re λ over the sweep [1/s] |"
+    lines = [head, "|" + "---|" * (len(vs) + 5)]
     for r in c.rows:
         fmode = " | ".join(f"{re:+.3f}, {f:.2f} (MAC {mac:.2f})" for re, f, mac in r["frame_mode"])
-        crit = "; ".join(f"{re:+.3f} @ {f:.1f} Hz" for re, f in r["crit"])
+        crit = "; ".join(f"{re:+.3f} @ {f:.1f} Hz [{lab}]" for (re, f), lab in zip(r["crit"], r["crit_mode"]))
         hopf = ", ".join(f"{h['v_kmh']:.2f} ({h['kind']}, {h['freq_hz']:.1f} Hz)" for h in r["hopf"]) or "none"
-        lines.append(f"| {r['step']} | {fmode} | {crit} | {hopf} | {r['max_real_sweep']:+.3f} |")
+        h28 = ", ".join(f"{h['v_kmh']:.2f} ({h['kind']}, {h['freq_hz']:.1f} Hz)" for h in r["frame_mode_hopf"]) or "none"
+        lines.append(f"| {r['step']} | {fmode} | {crit} | {h28} | {hopf} | {r['max_real_sweep']:+.3f} |")
     return "\n".join(lines)
 
 
@@ -604,6 +675,14 @@ def render_markdown(rep: ValidationReport) -> str:
           "critical mode at that velocity.", ""]
     for c in rep.chains:
         L += [f"### {c.variant} (overrides {c.overrides or 'none'})", "", format_chain(c), ""]
+    if rep.diagnostic:
+        L += ["### Magnetic lateral stiffness of the contact models (reference, v → 0)", "",
+              "| contact model | k_yy [N/m] | k_yψ [N/rad] | k_ψψ [N m/rad] | undamped 12-DOF frequencies [Hz] |",
+              "|---|---|---|---|---|"]
+        for lab, d in rep.diagnostic.items():
+            L.append(f"| {lab} | {d['k_yy_N_m']:.4g} | {d['k_ypsi_N_rad']:.4g} | {d['k_psipsi_Nm_rad']:.4g} | "
+                     + ", ".join(f"{f:.2f}" for f in d["freq_hz"]) + " |")
+        L.append("")
     if rep.cycle:
         cy = rep.cycle
         L += [f"### Post-critical amplitude at {cy['v_kmh']:g} km/h ({cy.get('overrides')}, lateral friction off)", "",
