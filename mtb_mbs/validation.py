@@ -185,7 +185,6 @@ def compare_hopf(variant: Variant, grid_kmh, model=None, data: CaseData | None =
                             f"reduced {a.v_kmh:.3f}, Exudyn {b.v_kmh:.3f} km/h"))
         checks.append(Check(case, f"critical frequency at Hopf ({a.kind})", abs(a.freq_hz - b.freq_hz) / a.freq_hz,
                             TOL_FREQ_REL, "rel", f"reduced {a.freq_hz:.4f}, Exudyn {b.freq_hz:.4f} Hz"))
-    _, dmax = match_eigenvalues(sw_r.max_real.astype(complex), sw_e.max_real.astype(complex))
     checks.append(Check(case, "max Re λ along the sweep",
                         float(np.max(np.abs(sw_r.max_real - sw_e.max_real) / np.maximum(np.abs(sw_r.max_real), 1.0))),
                         TOL_EIG))
@@ -363,8 +362,7 @@ def run_chain(overrides: dict, velocities_kmh=(3.0, 10.0, 35.0), grid_kmh=None, 
 
 
 def limit_cycle_comparison(overrides: dict, v_kmh: float, t_end_s: float = 12.0, kick_rad: float = 30e-3,
-                           step_labels=(CHAIN_STEPS[0], CHAIN_STEPS[1], CHAIN_STEPS[2], CHAIN_STEPS[4],
-                                        CHAIN_STEPS[5])) -> dict:
+                           step_labels=CHAIN_STEPS) -> dict:
     """Post-critical yaw amplitude of corner 1 (half peak-to-peak of ψ₁ in the
     last second) after the same initial kick: the brake frame model's critical
     mode scaled to ψ₁ = kick_rad, mapped to the corners by q = T β; every step
@@ -524,8 +522,10 @@ def format_table(checks) -> str:
 
 def format_chain(c: ChainResult) -> str:
     vs = c.velocities_kmh
-    head = "| step | " + " | ".join(f"28 Hz mode @ {v:g} km/h: Re λ [1/s], f [Hz]" for v in vs) + \
-           " | critical pair @ " + ", ".join(f"{v:g}" for v in vs) + " km/h [nearest undamped frame mode] | Hopf points of the 28 Hz mode [km/h] | Hopf points, any mode [km/h] | max Re λ over the sweep [1/s] |"
+    head = ("| step | " + " | ".join(f"28 Hz mode @ {v:g} km/h: Re λ [1/s], f [Hz]" for v in vs)
+            + " | critical pair @ " + ", ".join(f"{v:g}" for v in vs) + " km/h [nearest undamped frame mode]"
+            + " | Hopf points of the 28 Hz mode [km/h] | Hopf points, any mode [km/h]"
+            + " | max Re λ over the sweep [1/s] |")
     lines = [head, "|" + "---|" * (len(vs) + 5)]
     for r in c.rows:
         fmode = " | ".join(f"{re:+.3f}, {f:.2f} (MAC {mac:.2f})" for re, f, mac in r["frame_mode"])

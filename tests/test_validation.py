@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 
 from mtb_mbs.exudyn_reduced import ConfigError, ExudynReduced, config_from_reduced, exudyn_of
-from mtb_mbs.params import load_params
 from mtb_mbs.reduced import make_model
 from mtb_mbs.stability.steady import VelocityError
 from mtb_mbs import validation as V
