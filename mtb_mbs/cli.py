@@ -12,7 +12,7 @@ import sys
 
 import numpy as np
 
-SUBCOMMAND_MODULES = ("cli_run", "cli_stability", "cli_animate", "cli_validate")
+SUBCOMMAND_MODULES = ("cli_run", "cli_stability", "cli_animate", "cli_validate", "cli_study")
 
 
 def _json_default(o):

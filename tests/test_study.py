@@ -1,0 +1,305 @@
+"""Design-variant studies (mtb_mbs.study, `mtb-mbs study`): physics of the
+variants, resume after interruption, outputs and validation of study files."""
+from __future__ import annotations
+
+import json
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mtb_mbs import study as S
+from mtb_mbs.params import ParameterError
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def write(tmp_path, text, name="s.toml") -> Path:
+    p = tmp_path / name
+    p.write_text(textwrap.dedent(text))
+    return p
+
+
+def run(tmp_path, text, **kw):
+    path = write(tmp_path, text)
+    return S.run_study(S.load_study(path), tmp_path / "out", progress=False, **kw)
+
+
+def by_value(res, key):
+    return sorted(res.variants, key=lambda r: r["overrides"][key])
+
+
+# ------------------------------------------------------------------ physics
+
+def test_stiffer_beams_raise_the_frame_mode_and_the_model_follows(tmp_path):
+    res = run(tmp_path, """
+        [study]
+        model = "minimal"
+        velocities_kmh = [60.0, 20.0]
+        [grid]
+        frame.track_rod.I_m4 = [1.4e-7, 2.82e-7, 5.6e-7, 1.1e-6]
+        frame.conn_beam.I_m4 = [4.71e-7]
+    """)
+    rs = by_value(res, "frame.track_rod.I_m4")
+    f = np.array([r["frame_mode_hz"] for r in rs])
+    assert np.all(np.diff(f) > 0.5), f
+    # the quarter model is tuned to that mode: its critical pair at 60 km/h sits on it
+    fc = np.array([r["crit_freq_hz"][0] for r in rs])
+    np.testing.assert_allclose(fc, f, rtol=0.02)
+
+
+def test_more_structural_damping_lowers_max_real_at_every_velocity(tmp_path):
+    res = run(tmp_path, """
+        [study]
+        model = "frame"
+        velocities_kmh = {from = 40.0, to = 1.0, n = 10}
+        [params]
+        friction.lateral = false
+        [grid]
+        damping.modal_damping_ratio = [0.0, 0.005, 0.01, 0.02]
+    """)
+    rs = by_value(res, "damping.modal_damping_ratio")
+    M = np.array([r["max_real"] for r in rs])        # (zeta, v)
+    assert np.all(np.diff(M, axis=0) < 0), M
+    # undamped frame without lateral friction: unstable everywhere (Paper D, docs/model_reduced.md §4)
+    assert np.all(M[0] > 0)
+    assert rs[0]["unstable_ranges_kmh"] == [[1.0, 40.0]]
+
+
+def test_without_motional_eddy_currents_the_steady_flux_does_not_drop(tmp_path):
+    res = run(tmp_path, """
+        [study]
+        model = "corner"
+        velocities_kmh = [100.0, 50.0, 10.0, 1.0]
+        [grid]
+        magnet.Rv_inf_per_H = [0.0, 1.4e4, 2.8e4]
+    """)
+    rs = by_value(res, "magnet.Rv_inf_per_H")
+    flux = [np.array(r["steady_flux_Wb"]) for r in rs]   # descending velocity
+    off = flux[0]
+    # Rv = 0: v enters only through the quasi-steady yaw (air gap), no drop at speed
+    assert off[0] >= off.max() * (1 - 1e-9)
+    assert np.ptp(off) / off.mean() < 0.01
+    ratios = [fl[0] / fl[-1] for fl in flux]
+    assert ratios[1] < 0.9 and ratios[2] < ratios[1]      # more eddy reluctance, more drop
+    assert rs[0]["flux_drop_100kmh"] == pytest.approx(0.0, abs=1e-12)
+    assert 0.2 <= rs[1]["flux_drop_100kmh"] <= 0.3          # reference target (MODEL §9)
+
+
+def test_segmentation_keeps_the_total_attraction(tmp_path):
+    res = run(tmp_path, """
+        [study]
+        model = "minimal"
+        velocities_kmh = [10.0]
+        [grid]
+        elements.n_e = [3, 5, 7, 9]
+    """)
+    F = np.array([r["attraction_per_magnet_kN"] for r in res.variants])
+    assert F.max() / F.min() < 1.05, F
+    assert np.all(np.abs(F - 80.0) < 8.0)                   # 80 kN +- 10 % (MODEL §9)
+
+
+def test_full_model_loses_stability_under_the_critical_assumptions(tmp_path):
+    res = run(tmp_path, """
+        [study]
+        model = "full"
+        velocities_kmh = [40.0, 14.0, 10.0]
+        [[variant]]
+        name = "reference"
+        [[variant]]
+        name = "critical"
+        friction.lateral = false
+        damping.modal_damping_ratio = 0.002
+    """)
+    ref, crit = res.variants
+    assert max(ref["max_real"]) < 0                          # docs/model.md §6
+    assert crit["max_real"][1] > 0 and crit["max_real"][2] > 0
+    assert 25.0 < crit["crit_freq_hz"][1] < 30.0            # the corner-yaw frame mode
+    assert len(crit["hopf"]) == 1 and crit["hopf"][0]["kind"] == "loss"
+    assert 14.0 < crit["hopf"][0]["v_kmh"] < 40.0
+
+
+# ------------------------------------------------------------------ resume
+
+RESUME = """
+    [study]
+    name = "resume"
+    model = "minimal"
+    velocities_kmh = {from = 30.0, to = 2.0, n = 5}
+    [grid]
+    damping.modal_damping_ratio = [0.002, 0.004, 0.006, 0.008]
+"""
+
+
+def test_resume_recomputes_only_missing_and_damaged_variants(tmp_path, monkeypatch):
+    path = write(tmp_path, RESUME)
+    out = tmp_path / "out"
+    first = S.run_study(S.load_study(path), out, progress=False)
+    assert len(first.computed) == 4 and not first.loaded
+    files = sorted((out / "variants").glob("*.json"))
+    assert len(files) == 4
+    st = S.load_study(path)
+    deleted = st.variants[1]
+    damaged = st.variants[2]
+    (out / "variants" / f"{deleted.file_stem}.json").unlink()
+    p = out / "variants" / f"{damaged.file_stem}.json"
+    text = p.read_text()
+    p.write_text(text[: len(text) // 2])                     # a half-written file
+
+    calls = []
+    orig = S._compute_variant
+
+    def counting(study, variant):
+        calls.append(variant.name)
+        return orig(study, variant)
+
+    monkeypatch.setattr(S, "_compute_variant", counting)
+    second = S.run_study(st, out, progress=False)
+    assert sorted(calls) == sorted([deleted.name, damaged.name])
+    assert sorted(second.loaded) == sorted([st.variants[0].name, st.variants[3].name])
+    for a, b in zip(first.variants, second.variants):
+        np.testing.assert_allclose(a["max_real"], b["max_real"], rtol=1e-10)
+    json.loads(p.read_text())                                # repaired
+    # changed study settings (velocities) invalidate every finished result
+    calls.clear()
+    path.write_text(textwrap.dedent(RESUME).replace("n = 5", "n = 6"))
+    S.run_study(S.load_study(path), out, progress=False)
+    assert len(calls) == 4
+    calls.clear()
+    S.run_study(S.load_study(path), out, progress=False, force=True)
+    assert len(calls) == 4
+
+
+def test_outputs_summary_and_plots(tmp_path):
+    res = run(tmp_path, RESUME)
+    out = tmp_path / "out"
+    rows = (out / "summary.csv").read_text().strip().splitlines()
+    assert len(rows) == 1 + 4 and "frame_mode_hz" in rows[0] and "damping.modal_damping_ratio" in rows[0]
+    js = json.loads((out / "summary.json").read_text())
+    assert [r["name"] for r in js["variants"]] == [v.name for v in res.study.variants]
+    for name in ("max_real_vs_velocity.png", "stability_map.png", "frame_mode.png"):
+        assert (out / name).read_bytes()[:4] == b"\x89PNG"
+    # the lowest damping (0.2 %) has the published Hopf pair of "dry", the others none
+    r0 = js["variants"][0]
+    assert len(r0["hopf_v_kmh"]) == 2 and r0["unstable_ranges_kmh"]
+    lo, hi = r0["unstable_ranges_kmh"][0]
+    assert lo == pytest.approx(min(r0["hopf_v_kmh"]), abs=1.0)
+
+
+def test_unstable_ranges_interpolate_the_zero_crossings():
+    v = [40.0, 30.0, 20.0, 10.0]
+    assert S.unstable_ranges(v, [-1.0, 1.0, 1.0, -3.0]) == [[17.5, 35.0]]
+    assert S.unstable_ranges(v, [1.0, -1.0, -1.0, 1.0]) == [[10.0, 15.0], [35.0, 40.0]]
+    assert S.unstable_ranges(v, [-1.0] * 4) == []
+
+
+def test_simulation_per_variant(tmp_path):
+    scn = write(tmp_path, """
+        [manoeuvre]
+        initial_velocity_kmh = 20.0
+        deceleration_m_s2 = 0.0
+        duration_s = 0.3
+        [solver]
+        max_step_s = 1.5e-3
+        rtol = 1e-5
+    """, name="short.toml")
+    res = run(tmp_path, f"""
+        [study]
+        model = "minimal"
+        velocities_kmh = [20.0]
+        simulate = "{scn.name}"
+        [[variant]]
+        name = "ref"
+    """)
+    sim = res.variants[0]["simulation"]
+    assert sim["vibrations_grow"] is False                   # stable reference
+    assert sim["max_corner_yaw_amplitude_rad"] < 1e-4
+    assert res.rows[0]["sim_vibrations_grow"] is False
+
+
+# ------------------------------------------------------------------ validation
+
+@pytest.mark.parametrize("body, key", [
+    ("""[study]
+        model = "frame"
+        velocities_kmh = [10.0]
+        colour = "red"
+        [[variant]]
+        name = "a"
+     """, "study.colour"),
+    ("""[study]
+        velocities_kmh = [10.0]
+        [[variant]]
+        name = "a"
+        frame.track_rod.I_mm = 1.0
+     """, "frame.track_rod.I_mm"),
+    ("""[study]
+        velocities_kmh = [10.0]
+        [grid]
+        elements.n_e = 5
+     """, "elements.n_e"),
+    ("""[study]
+        velocities_kmh = [10.0]
+        [[variant]]
+        name = "ok"
+        [[variant]]
+        name = "soft"
+        frame.conn_beam.I_m4 = -4.7e-7
+     """, "frame.conn_beam.I_m4"),
+    ("""[study]
+        velocities_kmh = [10.0]
+        [grid]
+        magnet.Rv_inf_per_H = [0.0, -1.0]
+     """, "magnet.Rv_inf_per_H"),
+    ("""[study]
+        model = "fem"
+        velocities_kmh = [10.0]
+        [grid]
+        elements.n_e = [5]
+     """, "study.model"),
+    ("""[study]
+        velocities_kmh = {from = 10.0, to = 0.0, n = 5}
+        [grid]
+        elements.n_e = [5]
+     """, "study.velocities_kmh.to"),
+    ("""[study]
+        velocities_kmh = [10.0]
+        [grid]
+        friction.characteristic = ["dry", "icy"]
+     """, "friction.characteristic"),
+    ("""[study
+        velocities_kmh = [10.0]
+     """, "malformed TOML"),
+])
+def test_bad_study_files_name_file_and_key(tmp_path, monkeypatch, body, key):
+    monkeypatch.setattr(S, "_compute_variant", lambda *a: pytest.fail("ran before validation"))
+    path = write(tmp_path, body, name="bad_study.toml")
+    with pytest.raises(ParameterError) as ei:
+        S.run_study(path, tmp_path / "out", progress=False)
+    msg = str(ei.value)
+    assert "bad_study.toml" in msg and key in msg, msg
+
+
+def test_cli_table_json_and_exit_code(tmp_path, capsys):
+    from mtb_mbs.cli import main
+
+    path = write(tmp_path, RESUME)
+    out = tmp_path / "o"
+    assert main(["study", str(path), "-o", str(out), "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert "modal_damping_ratio=0.002" in text and "Hopf" in text and "computed 4" in text
+    assert main(["study", str(path), "-o", str(out), "--json"]) == 0
+    js = json.loads(capsys.readouterr().out)
+    assert len(js["loaded"]) == 4 and not js["computed"]
+    bad = write(tmp_path, "[study]\nvelocities_kmh = [10.0]\n[grid]\nelements.n_e = 5\n", name="bad.toml")
+    assert main(["study", str(bad), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "bad.toml" in err and "elements.n_e" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("name", ["beam_stiffness", "segmentation", "friction", "eddy_currents"])
+def test_shipped_studies_validate(name):
+    st = S.load_study(ROOT / "studies" / f"{name}.toml")
+    assert len(st.variants) >= 3
+    assert st.varied_keys
