@@ -31,8 +31,8 @@ naming the study file and the key.
 Per variant (``run_study``): quasi-steady states and eigenvalues over the
 velocities (reduced models: ``mtb_mbs.stability.velocity_sweep`` and
 ``find_hopf_points`` (Brent-refined); full model: ``mtb_mbs.linearize.velocity_sweep``,
-28 states incl. the fluxes, Hopf points by linear interpolation of Re λ_crit
-between grid points), the frame mode and the attraction from
+28 states incl. the fluxes, Hopf points at the sign changes of Re λ_crit
+between grid points refined by Brent's method), the frame mode and the attraction from
 ``mtb_mbs.derived``, and optionally ``mtb_mbs.simulate.run`` of a scenario
 with the variant's parameters (summary by ``mtb_mbs.results.summarize``).
 Each result goes atomically to ``out_dir/variants/<name>-<params_hash>.json``
@@ -64,9 +64,10 @@ MODELS = ("minimal", "frame", "corner", "full")
 STUDY_KEYS = ("name", "description", "model", "velocities_kmh", "base_scenario", "simulate",
               "model_options")
 TOP_KEYS = ("study", "params", "variant", "grid")
-FORMAT = 1                      # version of the variant result files
+FORMAT = 2                      # version of the variant result files
 V_MAX_KMH = 400.0
 N_V_MAX = 2000
+HOPF_TOL_KMH = 0.01             # Hopf points of the full model refined to this (Brent)
 
 
 # ---------------------------------------------------------------------------
@@ -360,7 +361,7 @@ def _interp_hopf(v_kmh, crit_re, crit_f) -> list[dict]:
         s = a / (a - b)
         pts.append({"v_kmh": float(v_kmh[j] + s * (v_kmh[j + 1] - v_kmh[j])),
                     "freq_hz": float(crit_f[j] + s * (crit_f[j + 1] - crit_f[j])),
-                    "kind": "loss" if a < 0 < b else "regain"})
+                    "kind": "loss" if a < 0 < b else "regain", "_j": j})
     return pts
 
 
@@ -381,10 +382,12 @@ def _reduced_sweep(study: Study, p: BrakeParams) -> dict:
         flux = np.abs(sw.x0[:, model.flux_index])
     return {"max_real": sw.max_real, "freq_hz": sw.freq_hz, "crit_real": sw.crit_real,
             "crit_freq_hz": sw.crit_freq_hz, "steady_flux_Wb": flux,
-            "hopf": [h.as_dict() for h in hopf]}
+            "hopf": [h.as_dict() for h in hopf], "eigvals": np.asarray(sw.eigvals)}
 
 
 def _full_sweep(study: Study, p: BrakeParams) -> dict:
+    from scipy.optimize import brentq
+
     from mtb_mbs import linearize as lin
     from mtb_mbs.exudyn_model import Drive, build_model
 
@@ -395,8 +398,19 @@ def _full_sweep(study: Study, p: BrakeParams) -> dict:
     crit = np.array([l.critical for l in ls])
     out = {"max_real": ev0.real, "freq_hz": np.abs(ev0.imag) / (2 * np.pi), "crit_real": crit.real,
            "crit_freq_hz": np.array([l.critical_frequency_hz for l in ls]),
-           "steady_flux_Wb": np.array([np.abs(l.x0[24:28]).mean() for l in ls])}
+           "steady_flux_Wb": np.array([np.abs(l.x0[24:28]).mean() for l in ls]),
+           "eigvals": np.array([l.eigenvalues for l in ls])}
     out["hopf"] = _interp_hopf(np.asarray(study.velocities_kmh), out["crit_real"], out["crit_freq_hz"])
+    u = float(p.supply.u_B_V)
+    for h in out["hopf"]:       # refine by Brent's method, as stability.find_hopf_points does
+        j = h.pop("_j")
+        g = lambda vv: lin.linearize(model, vv, u, ls[j].x0).critical.real  # noqa: E731
+        try:
+            vh = brentq(g, v[j + 1], v[j], xtol=0.2 * HOPF_TOL_KMH * KMH)
+            lh = lin.linearize(model, vh, u, ls[j].x0)
+        except (RuntimeError, ValueError):
+            continue                # keep the interpolated point
+        h.update(v_kmh=float(vh / KMH), freq_hz=float(lh.critical_frequency_hz))
     return out
 
 
@@ -418,6 +432,21 @@ def _simulate(study: Study, variant: Variant) -> dict:
     out["scenario"] = sc.name
     out["wall_s"] = time.perf_counter() - t0
     return out
+
+
+def frame_pair(eigvals, f_mode_hz: float):
+    """Per velocity the eigenvalue (Im > 0) nearest in frequency to the frame mode:
+    (Re [1/s], f [Hz]) arrays; tracks the 28 Hz pair when another pair is critical."""
+    re, fr = [], []
+    for row in np.atleast_2d(eigvals):
+        osc = row[row.imag > 1e-6]
+        if osc.size == 0:
+            re.append(np.nan); fr.append(np.nan)
+            continue
+        f = osc.imag / (2 * np.pi)
+        k = int(np.argmin(np.abs(f - f_mode_hz)))
+        re.append(float(osc[k].real)); fr.append(float(f[k]))
+    return np.array(re), np.array(fr)
 
 
 def _nan_to_none(a) -> list:
@@ -459,6 +488,14 @@ def _compute_variant(study: Study, variant: Variant) -> dict:
             "freq_at_max_real_hz": float(sw["freq_hz"][j]),
             "unstable_ranges_kmh": unstable_ranges(study.velocities_kmh, mr),
         })
+        fre, ffr = frame_pair(sw["eigvals"], res["frame_mode_hz"])
+        fh = _interp_hopf(np.asarray(study.velocities_kmh), fre, ffr)
+        for h in fh:
+            h.pop("_j")
+        res.update({"frame_pair_real": _nan_to_none(fre), "frame_pair_freq_hz": _nan_to_none(ffr),
+                    "frame_pair_hopf": fh})
+        top = np.asarray(sw["eigvals"])[:, :8]
+        res["eigenvalues_top8"] = [[[float(z.real), float(z.imag)] for z in row] for row in top]
     if study.simulate is not None and res["status"] == "ok":
         res["simulation"] = _simulate(study, variant)
     res["wall_s"] = time.perf_counter() - t0
@@ -512,6 +549,9 @@ def summary_row(study: Study, r: dict) -> dict:
         "hopf_v_kmh": [h["v_kmh"] for h in r.get("hopf", [])],
         "hopf_freq_hz": [h["freq_hz"] for h in r.get("hopf", [])],
         "unstable_ranges_kmh": r.get("unstable_ranges_kmh", []),
+        "frame_pair_max_real_per_s": (None if not r.get("frame_pair_real") else
+                                      max((x for x in r["frame_pair_real"] if x is not None), default=None)),
+        "frame_pair_hopf_v_kmh": [h["v_kmh"] for h in r.get("frame_pair_hopf", [])],
         "params_hash": r["params_hash"],
         "wall_s": r.get("wall_s"),
     }
@@ -565,6 +605,7 @@ def run_study(study: Study | str | Path, out_dir: str | Path, *, progress: bool 
     results, computed, loaded = [], [], []
     bar = tqdm(st.variants, desc=f"study {st.name}", unit="variant", disable=not progress)
     for var in bar:
+        bar.set_postfix_str(var.name, refresh=False)
         path = vdir / f"{var.file_stem}.json"
         r = None if force else _load_variant(path, st, var, sh)
         if r is None:
@@ -662,16 +703,18 @@ def write_plots(res: StudyResult) -> list[Path]:
                 ax.contour(v, y, Z, levels=[0.0], colors="k", linewidths=1.5)
             if _is_log(y):
                 ax.set_yscale("log")
-        else:
+        else:                       # categorical axis: no contour across categories
             pc = ax.pcolormesh(v, y, Z, cmap="coolwarm", norm=norm, shading="nearest")
-            if len(y) > 1 and np.nanmin(Z) < 0 < np.nanmax(Z) and len(v) > 1:
-                ax.contour(v, y, Z, levels=[0.0], colors="k", linewidths=1.5)
+            for r, yy in zip(rows, y):
+                for lo, hi in r.get("unstable_ranges_kmh", []):
+                    ax.plot([lo, hi], [yy, yy], "k-", lw=2)
             ax.set_yticks(y)
             ax.set_yticklabels(ticks if ticks is not None else [_fmt_value(x) for x in vals], fontsize=7)
         fig.colorbar(pc, ax=ax, label="max Re λ [1/s]")
         ax.set_xlabel("v_v [km/h]")
         ax.set_ylabel(lab)
-        ax.set_title(f"stability map ({st.model} model), black: Re λ = 0")
+        ax.set_title(f"stability map ({st.model} model), black: Re λ = 0"
+                     + (" (unstable ranges)" if ticks is not None or not (len(y) > 1) else ""))
         save(fig, "stability_map.png")
     elif ok:
         k1, k2 = keys[0], keys[1]
@@ -688,7 +731,8 @@ def write_plots(res: StudyResult) -> list[Path]:
         norm = TwoSlopeNorm(vcenter=0.0, vmin=min(float(np.nanmin(W)), -1e-9 * vmax),
                             vmax=max(float(np.nanmax(W)), 1e-9 * vmax))
         pc = ax.pcolormesh(x1, x2, W, cmap="coolwarm", norm=norm, shading="nearest")
-        if len(x1) > 1 and len(x2) > 1 and np.nanmin(W) < 0 < np.nanmax(W):
+        if (t1 is None and t2 is None and len(x1) > 1 and len(x2) > 1
+                and np.nanmin(W) < 0 < np.nanmax(W)):
             ax.contour(x1, x2, W, levels=[0.0], colors="k", linewidths=1.5)
         for i in range(len(x1)):
             for j in range(len(x2)):

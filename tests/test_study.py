@@ -118,6 +118,9 @@ def test_full_model_loses_stability_under_the_critical_assumptions(tmp_path):
     assert 25.0 < crit["crit_freq_hz"][1] < 30.0            # the corner-yaw frame mode
     assert len(crit["hopf"]) == 1 and crit["hopf"][0]["kind"] == "loss"
     assert 14.0 < crit["hopf"][0]["v_kmh"] < 40.0
+    # the pair nearest the frame mode (27.5 Hz yaw mode) is unstable at 14 and 10 km/h
+    assert crit["frame_pair_real"][1] > 0 and crit["frame_pair_real"][2] > 0
+    assert abs(crit["frame_pair_freq_hz"][1] - crit["frame_mode_hz"]) < 2.0
 
 
 # ------------------------------------------------------------------ resume
