@@ -28,7 +28,7 @@ def table(res) -> str:
     lines = [f"# study {st.name}: {st.model} model, {len(st.variants)} variants, "
              f"{max(st.velocities_kmh):g} -> {min(st.velocities_kmh):g} km/h ({len(st.velocities_kmh)} velocities); "
              f"computed {len(res.computed)}, loaded {len(res.loaded)}, {res.wall_s:.1f} s"]
-    sim = st.simulate is not None
+    sim = st.any_simulation
     w = max([len(r["name"]) for r in res.rows] + [7])
     head = (f"{'variant':<{w}} {'mode_Hz':>8} {'maxRe_1/s':>10} {'at_kmh':>7} {'f_Hz':>6}  "
             f"{'Hopf km/h (Hz)':<28} {'unstable km/h':<20} {'frame-pair Hopf':<15}")

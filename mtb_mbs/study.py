@@ -19,10 +19,15 @@ A study file (TOML)::
     [[variant]]                     # either a list of variants ...
     name = "stiff"
     frame.track_rod.I_m4 = 5.0e-7
+    simulate = false                # optional per variant: a scenario, or false (none)
 
     [grid]                          # ... or a cartesian product of lists per dotted key
     frame.track_rod.I_m4 = [1.5e-7, 2.82e-7, 5.0e-7]
     elements.n_e = [3, 5, 7, 9]
+
+A simulated scenario keeps its manoeuvre and solver but runs with the
+variant's parameters (base + overrides), not with its own [params]: set
+``base_scenario`` to the same scenario to keep its assumptions.
 
 Every variant's parameters are validated by ``mtb_mbs.params.params_from_dict``
 (the owners' ranges) BEFORE anything runs; bad input raises ParameterError
@@ -80,6 +85,7 @@ class Variant:
     overrides: dict            # dotted key -> value (relative to the study's base)
     params: BrakeParams
     params_hash: str
+    simulate: str | bool | None = None   # scenario path, False (no simulation) or None (the study's)
 
     @property
     def file_stem(self) -> str:
@@ -110,21 +116,35 @@ class Study:
             keys += [k for k in v.overrides if k not in keys]
         return keys
 
-    def settings(self) -> dict:
+    def simulation_of(self, variant: Variant | None) -> str | None:
+        """Scenario path simulated for this variant (its own `simulate` key, else the study's)."""
+        if variant is not None and variant.simulate is not None:
+            return variant.simulate or None
+        return self.simulate
+
+    @property
+    def any_simulation(self) -> bool:
+        return any(self.simulation_of(v) for v in self.variants)
+
+    def settings(self, variant: Variant | None = None) -> dict:
         """Everything besides the parameters that determines a variant's result."""
-        sim = None
-        if self.simulate is not None:
-            from mtb_mbs.scenario import load_scenario
-
-            sc = load_scenario(self.simulate)
-            sim = {"manoeuvre": dataclasses.asdict(sc.manoeuvre), "solver": dataclasses.asdict(sc.solver),
-                   "model": dataclasses.asdict(sc.model), "name": sc.name}
+        path = self.simulation_of(variant)
         return {"format": FORMAT, "model": self.model, "model_options": dict(self.model_options),
-                "velocities_kmh": [float(v) for v in self.velocities_kmh], "simulate": sim}
+                "velocities_kmh": [float(v) for v in self.velocities_kmh],
+                "simulate": None if path is None else _scenario_settings(path)}
 
-    def settings_hash(self) -> str:
-        text = json.dumps(self.settings(), sort_keys=True, default=str)
+    def settings_hash(self, variant: Variant | None = None) -> str:
+        text = json.dumps(self.settings(variant), sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _scenario_settings(path: str) -> dict:
+    """The parts of a scenario that enter a simulation (its [params] are replaced by the variant's)."""
+    from mtb_mbs.scenario import load_scenario
+
+    sc = load_scenario(path)
+    return {"manoeuvre": dataclasses.asdict(sc.manoeuvre), "solver": dataclasses.asdict(sc.solver),
+            "model": dataclasses.asdict(sc.model), "name": sc.name}
 
 
 def safe_name(name: str) -> str:
@@ -280,7 +300,10 @@ def study_from_dict(table: Mapping, source: str = "study", folder: Path | None =
     has_var, has_grid = "variant" in table, "grid" in table
     if has_var == has_grid:
         raise ParameterError(f"{src}: give either [[variant]] tables or a [grid] table (exactly one)")
+    from mtb_mbs.scenario import load_scenario
+
     raw: list[tuple[str, dict]] = []
+    var_sim: dict = {}
     grid: dict = {}
     if has_var:
         vl = table["variant"]
@@ -291,6 +314,16 @@ def study_from_dict(table: Mapping, source: str = "study", folder: Path | None =
             vname = vt.pop("name", None)
             if not isinstance(vname, str) or not vname.strip():
                 raise ParameterError(f"{src}: variant #{i + 1}: key 'name' (a non-empty string) is required")
+            if "simulate" in vt:
+                vs = vt.pop("simulate")
+                if vs is False:
+                    var_sim[vname] = False
+                elif vs is True:
+                    raise ParameterError(f"{src}: variant '{vname}': key 'simulate' = true: give a scenario "
+                                         "name or file (or false for no simulation)")
+                else:
+                    var_sim[vname] = _resolve_scenario(vs, "simulate", f"{src}: variant '{vname}'", folder)
+                    load_scenario(var_sim[vname])
             raw.append((vname, _flatten(vt)))
     else:
         g = table["grid"]
@@ -314,7 +347,8 @@ def study_from_dict(table: Mapping, source: str = "study", folder: Path | None =
     variants = []
     for vname, ov in raw:
         p = params_from_dict(ov, source=f"{src}: variant '{vname}'", base=base)
-        variants.append(Variant(name=vname, overrides=ov, params=p, params_hash=params_hash(p)))
+        variants.append(Variant(name=vname, overrides=ov, params=p, params_hash=params_hash(p),
+                                simulate=var_sim.get(vname)))
     return Study(name=name, path=str(source), description=desc, model=model, model_options=opts,
                  velocities_kmh=vel, base_scenario=base_scn, simulate=sim, base_params=base,
                  base_overrides=base_over, variants=tuple(variants), grid=grid)
@@ -419,7 +453,7 @@ def _simulate(study: Study, variant: Variant) -> dict:
     from mtb_mbs.scenario import load_scenario
     from mtb_mbs.simulate import run
 
-    sc = load_scenario(study.simulate)
+    sc = load_scenario(study.simulation_of(variant))
     sc = dataclasses.replace(sc, params=variant.params, name=f"{sc.name}[{variant.name}]",
                              params_overrides={**study.base_overrides, **variant.overrides})
     t0 = time.perf_counter()
@@ -462,7 +496,7 @@ def _compute_variant(study: Study, variant: Variant) -> dict:
     d = derived(p)
     res: dict[str, Any] = {
         "format": FORMAT, "name": variant.name, "overrides": variant.overrides,
-        "params_hash": variant.params_hash, "settings_hash": study.settings_hash(),
+        "params_hash": variant.params_hash, "settings_hash": study.settings_hash(variant),
         "model": study.model,
         "frame_mode_hz": float(d["second_asymmetric_mode_hz"]),
         "attraction_per_magnet_kN": float(np.mean(d["attraction_per_magnet_kN"])),
@@ -496,15 +530,16 @@ def _compute_variant(study: Study, variant: Variant) -> dict:
                     "frame_pair_hopf": fh})
         top = np.asarray(sw["eigvals"])[:, :8]
         res["eigenvalues_top8"] = [[[float(z.real), float(z.imag)] for z in row] for row in top]
-    if study.simulate is not None and res["status"] == "ok":
+    if study.simulation_of(variant) is not None and res["status"] == "ok":
         res["simulation"] = _simulate(study, variant)
     res["wall_s"] = time.perf_counter() - t0
     res["complete"] = True
     return res
 
 
-def _load_variant(path: Path, study: Study, variant: Variant, settings_hash: str) -> dict | None:
+def _load_variant(path: Path, study: Study, variant: Variant) -> dict | None:
     """A finished result file of this variant, or None (missing, damaged or stale)."""
+    settings_hash = study.settings_hash(variant)
     try:
         r = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError):
@@ -555,7 +590,7 @@ def summary_row(study: Study, r: dict) -> dict:
         "params_hash": r["params_hash"],
         "wall_s": r.get("wall_s"),
     }
-    if study.simulate is not None:
+    if study.any_simulation:
         row.update({"sim_dominant_frequency_hz": sim.get("dominant_frequency_hz"),
                     "sim_max_yaw_amplitude_rad": sim.get("max_corner_yaw_amplitude_rad"),
                     "sim_vibrations_grow": sim.get("vibrations_grow")})
@@ -607,7 +642,7 @@ def run_study(study: Study | str | Path, out_dir: str | Path, *, progress: bool 
     for var in bar:
         bar.set_postfix_str(var.name, refresh=False)
         path = vdir / f"{var.file_stem}.json"
-        r = None if force else _load_variant(path, st, var, sh)
+        r = None if force else _load_variant(path, st, var)
         if r is None:
             r = _compute_variant(st, var)
             atomic_write_text(path, json.dumps(r, indent=1, default=str) + "\n")

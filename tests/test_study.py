@@ -214,11 +214,16 @@ def test_simulation_per_variant(tmp_path):
         simulate = "{scn.name}"
         [[variant]]
         name = "ref"
+        [[variant]]
+        name = "no-sim"
+        simulate = false
+        damping.modal_damping_ratio = 0.02
     """)
     sim = res.variants[0]["simulation"]
     assert sim["vibrations_grow"] is False                   # stable reference
     assert sim["max_corner_yaw_amplitude_rad"] < 1e-4
     assert res.rows[0]["sim_vibrations_grow"] is False
+    assert "simulation" not in res.variants[1] and res.rows[1]["sim_vibrations_grow"] is None
 
 
 # ------------------------------------------------------------------ validation
