@@ -1,4 +1,4 @@
-"""`mtb-mbs study STUDY.toml [-o DIR] [--json] [--force]`: design-variant study
+"""`mtb-mbs study STUDY.toml [-o DIR] [--json] [--force] [-j N]`: design-variant study
 (linear stability of every variant over velocity, optional time simulation),
 resumable; prints one row per variant (see mtb_mbs.study).
 """
@@ -16,6 +16,8 @@ def register(subparsers) -> None:
     s.add_argument("--json", action="store_true", help="print summary.json instead of the table")
     s.add_argument("--force", action="store_true", help="recompute every variant (ignore finished files)")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
+    s.add_argument("-j", "--jobs", type=int, default=1, metavar="N",
+                   help="compute variants in N worker processes (default 1)")
     s.set_defaults(func=cmd_study)
 
 
@@ -57,9 +59,14 @@ def table(res) -> str:
 def cmd_study(args) -> int:
     from mtb_mbs.study import load_study, run_study
 
+    from mtb_mbs.params import ParameterError
+
+    if args.jobs < 1:
+        raise ParameterError(f"--jobs {args.jobs}: must be >= 1")
     st = load_study(args.study_file)   # validates every variant before anything runs
     out = Path(args.output) if args.output else Path("out") / f"study_{st.name}"
-    res = run_study(st, out, progress=not (args.no_progress or args.json), force=args.force)
+    res = run_study(st, out, progress=not (args.no_progress or args.json), force=args.force,
+                    jobs=args.jobs)
     if args.json:
         print((out / "summary.json").read_text())
     else:

@@ -620,36 +620,57 @@ def _csv_text(rows: list[dict]) -> str:
 
 
 def run_study(study: Study | str | Path, out_dir: str | Path, *, progress: bool = True,
-              force: bool = False, plots: bool = True) -> StudyResult:
+              force: bool = False, plots: bool = True, jobs: int = 1) -> StudyResult:
     """Compute every variant (or load its finished result), then write the summary and plots.
 
     out_dir/variants/<name>-<params_hash>.json per variant (atomic, written as
     soon as the variant is done), out_dir/summary.csv, summary.json and PNGs.
-    ``force`` recomputes every variant.
+    ``force`` recomputes every variant; ``jobs`` > 1 computes variants in that
+    many worker processes.
     """
     from tqdm import tqdm
 
     from mtb_mbs.results import atomic_write_text, write_json
 
     st = study if isinstance(study, Study) else load_study(study)
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ParameterError(f"jobs = {jobs!r}: must be an integer >= 1")
     out = Path(out_dir)
     vdir = out / "variants"
     vdir.mkdir(parents=True, exist_ok=True)
     sh = st.settings_hash()
     t0 = time.perf_counter()
-    results, computed, loaded = [], [], []
-    bar = tqdm(st.variants, desc=f"study {st.name}", unit="variant", disable=not progress)
-    for var in bar:
-        bar.set_postfix_str(var.name, refresh=False)
-        path = vdir / f"{var.file_stem}.json"
-        r = None if force else _load_variant(path, st, var)
+    done: dict[str, dict] = {}
+    computed, loaded, todo = [], [], []
+    for var in st.variants:
+        r = None if force else _load_variant(vdir / f"{var.file_stem}.json", st, var)
         if r is None:
-            r = _compute_variant(st, var)
-            atomic_write_text(path, json.dumps(r, indent=1, default=str) + "\n")
-            computed.append(var.name)
+            todo.append(var)
         else:
+            done[var.name] = r
             loaded.append(var.name)
-        results.append(r)
+    bar = tqdm(total=len(st.variants), initial=len(loaded), desc=f"study {st.name}", unit="variant",
+               disable=not progress)
+
+    def finish(var, r):
+        atomic_write_text(vdir / f"{var.file_stem}.json", json.dumps(r, indent=1, default=str) + "\n")
+        done[var.name] = r
+        computed.append(var.name)
+        bar.set_postfix_str(var.name, refresh=False)
+        bar.update(1)
+
+    if jobs == 1 or len(todo) <= 1:
+        for var in todo:
+            finish(var, _compute_variant(st, var))
+    else:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        with ProcessPoolExecutor(max_workers=min(jobs, len(todo))) as pool:
+            futs = {pool.submit(_compute_variant, st, var): var for var in todo}
+            for fut in as_completed(futs):
+                finish(futs[fut], fut.result())
+    bar.close()
+    results = [done[v.name] for v in st.variants]
     rows = [summary_row(st, r) for r in results]
     res = StudyResult(study=st, out_dir=out, variants=results, computed=computed, loaded=loaded,
                       rows=rows, wall_s=time.perf_counter() - t0)

@@ -174,6 +174,17 @@ def test_resume_recomputes_only_missing_and_damaged_variants(tmp_path, monkeypat
     assert len(calls) == 4
 
 
+def test_parallel_jobs_give_the_same_results(tmp_path):
+    path = write(tmp_path, RESUME)
+    serial = S.run_study(S.load_study(path), tmp_path / "a", progress=False, plots=False)
+    par = S.run_study(S.load_study(path), tmp_path / "b", progress=False, plots=False, jobs=2)
+    assert sorted(par.computed) == sorted(serial.computed)
+    for a, b in zip(serial.variants, par.variants):
+        assert a["name"] == b["name"]
+        np.testing.assert_allclose(a["max_real"], b["max_real"], rtol=1e-10)
+    assert len(list((tmp_path / "b" / "variants").glob("*.json"))) == 4
+
+
 def test_outputs_summary_and_plots(tmp_path):
     res = run(tmp_path, RESUME)
     out = tmp_path / "out"
