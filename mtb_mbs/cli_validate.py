@@ -46,7 +46,8 @@ def cmd_validate(args) -> int:
                   f"({cy.get('overrides')}, lateral friction off), {cy['t_end_s']:g} s")
             for lab, s in cy["steps"].items():
                 print(f"{lab:<28} last second {s['amplitude_last_s_rad'] * 1e3:8.3f} mrad, "
-                      f"second before {s['amplitude_previous_s_rad'] * 1e3:8.3f} mrad")
+                      f"second before {s['amplitude_previous_s_rad'] * 1e3:8.3f} mrad, "
+                  f"dominant frequency {s['dominant_frequency_hz']:.1f} Hz")
         n_fail = sum(not c.passed for c in rep.checks)
         print(f"\n{len(rep.checks)} checks, {n_fail} failed ({rep.wall_s:.0f} s)")
     return 0 if rep.passed else 1

@@ -391,7 +391,12 @@ def limit_cycle_comparison(overrides: dict, v_kmh: float, t_end_s: float = 12.0,
         yaw = tr.X[:, 0] if n == 4 else tr.X[:, 2]
         last = tr.t >= t_end_s - 1.0
         prev = (tr.t >= t_end_s - 2.0) & ~last
+        tu = np.linspace(max(0.0, t_end_s - 2.0), t_end_s, 4096, endpoint=False)
+        yu = np.interp(tu, tr.t, yaw)
+        spec = np.abs(np.fft.rfft((yu - yu.mean()) * np.hanning(tu.size)))
+        f_dom = float(np.fft.rfftfreq(tu.size, tu[1] - tu[0])[int(np.argmax(spec))])
         out["steps"][lab] = {"amplitude_last_s_rad": 0.5 * float(np.ptp(yaw[last])),
+                             "dominant_frequency_hz": f_dom,
                              "amplitude_previous_s_rad": 0.5 * float(np.ptp(yaw[prev])),
                              "t": tr.t[::5], "yaw": yaw[::5] - (x0[0] if n == 4 else x0[2]),
                              "wall_s": tr.wall_s}
@@ -622,8 +627,12 @@ def write_report(rep: ValidationReport, outdir) -> Path:
         fig = Figure(figsize=(8, 3.5))
         ax = fig.add_subplot(1, 1, 1)
         for lab, s in rep.cycle["steps"].items():
-            ax.plot(s["t"], np.asarray(s["yaw"]) * 1e3, lw=0.6, label=lab)
-        ax.set_xlabel("t [s]"); ax.set_ylabel("ψ₁ − ψ₁₀ [mrad]")
+            t, y = np.asarray(s["t"]), np.asarray(s["yaw"])
+            edges = np.arange(0.0, t[-1] + 1e-9, 0.1)
+            env = [0.5 * np.ptp(y[(t >= a) & (t < a + 0.1)]) if np.any((t >= a) & (t < a + 0.1)) else np.nan
+                   for a in edges]
+            ax.plot(edges + 0.05, np.asarray(env) * 1e3, lw=1.5, label=lab)
+        ax.set_xlabel("t [s]"); ax.set_ylabel("yaw amplitude of corner 1 per 0.1 s [mrad]")
         ax.set_title(f"post-critical motion at {rep.cycle['v_kmh']:g} km/h"); ax.legend(fontsize=7)
         fig.tight_layout()
         _save_fig(fig, out / "limit_cycle.png")
@@ -687,9 +696,13 @@ def render_markdown(rep: ValidationReport) -> str:
         cy = rep.cycle
         L += [f"### Post-critical amplitude at {cy['v_kmh']:g} km/h ({cy.get('overrides')}, lateral friction off)", "",
               f"Same initial kick (brake frame critical mode, ψ₁ = {cy['kick_rad'] * 1e3:g} mrad), "
-              f"Exudyn DOPRI5 over {cy['t_end_s']:g} s; yaw amplitude of corner 1 (half peak-to-peak).", "",
-              "| step | amplitude, last second [mrad] | amplitude, second before [mrad] |", "|---|---|---|"]
+              f"Exudyn DOPRI5 over {cy['t_end_s']:g} s; yaw amplitude of corner 1 (half peak-to-peak); "
+              "dominant frequency from the spectrum of the last 2 s (0.5 Hz resolution).", "",
+              "| step | amplitude, last second [mrad] | amplitude, second before [mrad] | dominant frequency, last 2 s [Hz] |",
+              "|---|---|---|---|"]
         for lab, s in cy["steps"].items():
-            L.append(f"| {lab} | {s['amplitude_last_s_rad'] * 1e3:.3f} | {s['amplitude_previous_s_rad'] * 1e3:.3f} |")
+            f_dom = f"{s['dominant_frequency_hz']:.1f}" if s["amplitude_last_s_rad"] > 1e-6 else "n/a (decayed)"
+            L.append(f"| {lab} | {s['amplitude_last_s_rad'] * 1e3:.3f} | {s['amplitude_previous_s_rad'] * 1e3:.3f} | "
+                     f"{f_dom} |")
         L.append("")
     return "\n".join(L)
