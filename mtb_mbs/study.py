@@ -52,7 +52,6 @@ import hashlib
 import io
 import itertools
 import json
-import math
 import re
 import time
 from dataclasses import dataclass, field
@@ -759,6 +758,9 @@ def write_plots(res: StudyResult) -> list[Path]:
                 ax.contour(v, y, Z, levels=[0.0], colors="k", linewidths=1.5)
             if _is_log(y):
                 ax.set_yscale("log")
+            if len(y) <= 12:
+                ax.set_yticks(y)
+                ax.set_yticklabels([_fmt_value(x) for x in vals], fontsize=7)
         else:                       # categorical axis: no contour across categories
             pc = ax.pcolormesh(v, y, Z, cmap="coolwarm", norm=norm, shading="nearest")
             for r, yy in zip(rows, y):
