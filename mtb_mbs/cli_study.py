@@ -63,7 +63,11 @@ def cmd_study(args) -> int:
 
     if args.jobs < 1:
         raise ParameterError(f"--jobs {args.jobs}: must be >= 1")
+    import sys
+
     st = load_study(args.study_file)   # validates every variant before anything runs
+    for note in st.notes:
+        print(f"mtb-mbs study: note: {note}", file=sys.stderr)
     out = Path(args.output) if args.output else Path("out") / f"study_{st.name}"
     res = run_study(st, out, progress=not (args.no_progress or args.json), force=args.force,
                     jobs=args.jobs)

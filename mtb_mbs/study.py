@@ -105,6 +105,7 @@ class Study:
     base_overrides: dict
     variants: tuple            # of Variant
     grid: dict = field(default_factory=dict)   # dotted key -> list of values ({} for [[variant]])
+    notes: tuple = ()          # warnings about the study (e.g. a varied key the model ignores)
 
     @property
     def varied_keys(self) -> list[str]:
@@ -348,9 +349,33 @@ def study_from_dict(table: Mapping, source: str = "study", folder: Path | None =
         p = params_from_dict(ov, source=f"{src}: variant '{vname}'", base=base)
         variants.append(Variant(name=vname, overrides=ov, params=p, params_hash=params_hash(p),
                                 simulate=var_sim.get(vname)))
-    return Study(name=name, path=str(source), description=desc, model=model, model_options=opts,
-                 velocities_kmh=vel, base_scenario=base_scn, simulate=sim, base_params=base,
-                 base_overrides=base_over, variants=tuple(variants), grid=grid)
+    st = Study(name=name, path=str(source), description=desc, model=model, model_options=opts,
+               velocities_kmh=vel, base_scenario=base_scn, simulate=sim, base_params=base,
+               base_overrides=base_over, variants=tuple(variants), grid=grid)
+    return dataclasses.replace(st, notes=tuple(_notes(st)))
+
+
+_MOTIONAL_KEYS = ("magnet.Rv_inf_per_H", "magnet.v_e_m_per_s", "magnet.lead_decay")
+
+
+def _notes(st: Study) -> list[str]:
+    """Varied keys that the chosen model does not see (its linear analysis ignores them)."""
+    notes = []
+    keys = st.varied_keys
+    if st.model in ("minimal", "frame") and not st.model_options.get("motional_eddy", False):
+        for k in keys:
+            if k in _MOTIONAL_KEYS:
+                notes.append(f"{k} is varied but the {st.model} model has no motional eddy MMF "
+                             "(set model_options = {motional_eddy = true}, or use model 'corner'/'full')")
+    if st.model == "minimal" and "friction.lateral" in keys:
+        notes.append("friction.lateral is varied but the minimal model has x friction only")
+    if st.model in ("minimal", "frame", "corner"):
+        for k in keys:
+            if k.startswith("elements.") and st.model != "corner":
+                notes.append(f"{k} is varied: the {st.model} model condenses all elements into one "
+                             "contact point (only attraction, areas and the pivot change)")
+                break
+    return notes
 
 
 def load_study(path: str | Path) -> Study:
@@ -680,7 +705,8 @@ def run_study(study: Study | str | Path, out_dir: str | Path, *, progress: bool 
     write_json(out / "summary.json", {
         "study": {"name": st.name, "path": st.path, "description": st.description, **st.settings(),
                   "base_scenario": st.base_scenario, "base_overrides": st.base_overrides,
-                  "varied_keys": st.varied_keys, "grid": st.grid, "settings_hash": sh},
+                  "varied_keys": st.varied_keys, "grid": st.grid, "settings_hash": sh,
+                  "notes": list(st.notes)},
         "variants": rows, "computed": computed, "loaded": loaded,
         "files": [str(f) for f in files], "wall_s": res.wall_s})
     res.files = files

@@ -185,6 +185,64 @@ def test_parallel_jobs_give_the_same_results(tmp_path):
     assert len(list((tmp_path / "b" / "variants").glob("*.json"))) == 4
 
 
+def test_interrupted_run_keeps_finished_variants(tmp_path, monkeypatch):
+    path = write(tmp_path, RESUME)
+    out = tmp_path / "out"
+    orig = S._compute_variant
+    calls = []
+
+    def interrupt_third(study, variant):
+        calls.append(variant.name)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return orig(study, variant)
+
+    monkeypatch.setattr(S, "_compute_variant", interrupt_third)
+    with pytest.raises(KeyboardInterrupt):
+        S.run_study(S.load_study(path), out, progress=False)
+    files = sorted((out / "variants").iterdir())
+    assert len(files) == 2 and all(not f.name.startswith(".") for f in files)   # no temp files
+    calls.clear()
+    monkeypatch.setattr(S, "_compute_variant", lambda st, v: (calls.append(v.name), orig(st, v))[1])
+    res = S.run_study(S.load_study(path), out, progress=False)
+    assert len(calls) == 2 and len(res.loaded) == 2
+
+
+def test_failed_variant_is_reported_not_fatal(tmp_path, monkeypatch):
+    orig = S._reduced_sweep
+
+    def fail_some(study, p):
+        if p.damping.modal_damping_ratio == 0.004:
+            raise RuntimeError("quasi-steady state not found")
+        return orig(study, p)
+
+    monkeypatch.setattr(S, "_reduced_sweep", fail_some)
+    res = run(tmp_path, RESUME)
+    bad = [r for r in res.rows if r["status"] != "ok"]
+    assert len(bad) == 1 and "quasi-steady state not found" in bad[0]["error"]
+    assert bad[0]["frame_mode_hz"] > 0                       # the derived data are still there
+    assert (tmp_path / "out" / "stability_map.png").exists()
+
+
+def test_notes_for_keys_the_model_ignores(tmp_path):
+    st = S.load_study(write(tmp_path, """
+        [study]
+        model = "minimal"
+        velocities_kmh = [10.0]
+        [grid]
+        magnet.Rv_inf_per_H = [0.0, 1.4e4]
+    """))
+    assert any("motional" in n for n in st.notes)
+    st = S.load_study(write(tmp_path, """
+        [study]
+        model = "corner"
+        velocities_kmh = [10.0]
+        [grid]
+        magnet.Rv_inf_per_H = [0.0, 1.4e4]
+    """))
+    assert not st.notes
+
+
 def test_outputs_summary_and_plots(tmp_path):
     res = run(tmp_path, RESUME)
     out = tmp_path / "out"
