@@ -67,10 +67,11 @@ def test_more_structural_damping_lowers_max_real_at_every_velocity(tmp_path):
     assert rs[0]["unstable_ranges_kmh"] == [[1.0, 40.0]]
 
 
-def test_without_motional_eddy_currents_the_steady_flux_does_not_drop(tmp_path):
-    res = run(tmp_path, """
+@pytest.mark.parametrize("model", ["corner", "full"])
+def test_without_motional_eddy_currents_the_steady_flux_does_not_drop(tmp_path, model):
+    res = run(tmp_path, f"""
         [study]
-        model = "corner"
+        model = "{model}"
         velocities_kmh = [100.0, 50.0, 10.0, 1.0]
         [grid]
         magnet.Rv_inf_per_H = [0.0, 1.4e4, 2.8e4]
