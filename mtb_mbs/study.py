@@ -570,8 +570,8 @@ def _load_variant(path: Path, study: Study, variant: Variant) -> dict | None:
         return None
     ok = (isinstance(r, dict) and r.get("complete") is True and r.get("format") == FORMAT
           and r.get("params_hash") == variant.params_hash and r.get("settings_hash") == settings_hash
-          and r.get("name") == variant.name and r.get("status") in ("ok", "error")
-          and (r.get("status") == "error" or isinstance(r.get("max_real"), list)))
+          and r.get("name") == variant.name and r.get("status") == "ok"   # failed ones are retried
+          and isinstance(r.get("max_real"), list))
     return r if ok else None
 
 

@@ -223,6 +223,9 @@ def test_failed_variant_is_reported_not_fatal(tmp_path, monkeypatch):
     assert len(bad) == 1 and "quasi-steady state not found" in bad[0]["error"]
     assert bad[0]["frame_mode_hz"] > 0                       # the derived data are still there
     assert (tmp_path / "out" / "stability_map.png").exists()
+    monkeypatch.setattr(S, "_reduced_sweep", orig)           # a rerun retries the failed variant only
+    again = S.run_study(res.study, tmp_path / "out", progress=False)
+    assert again.computed == [bad[0]["name"]] and all(r["status"] == "ok" for r in again.rows)
 
 
 def test_notes_for_keys_the_model_ignores(tmp_path):
