@@ -381,6 +381,8 @@ def _notes(st: Study) -> list[str]:
 def load_study(path: str | Path) -> Study:
     """Read and validate a study TOML file (ParameterError naming the file and the key)."""
     path = Path(path)
+    if not path.is_file():
+        raise ParameterError(f"{path}: no such study file (see studies/*.toml)")
     table = read_toml(path)
     return study_from_dict(table, source=str(path), folder=path.parent)
 
