@@ -1,0 +1,184 @@
+"""Continuation of equilibria and periodic orbits (mtb_mbs.stability.continuation).
+
+Analytic checks on Hopf normal forms written here (amplitude, period, Floquet
+multipliers, fold of cycles at the analytic parameter), then the minimal model
+with a low-damping variant (docs/model_reduced.md §4: ζ = 0.2 %, steep2, two
+Hopf points): the equilibrium branch's H points against the sweep + Brent
+method of ``hopf.find_hopf_points``, the cycle branch from the upper Hopf
+point to the lower one, its amplitude against long time simulations, its
+stability (supercritical) and the trivial Floquet multiplier.
+"""
+import json
+
+import numpy as np
+import pytest
+
+from mtb_mbs.stability.continuation import (ContinuationError, ContinuationOptions,
+                                            ContinuationProblem, continue_cycles,
+                                            continue_equilibria)
+
+KMH = 1.0 / 3.6
+B_FREQ = 0.5          # ω = 1 + b r²
+
+
+def normal_form(kind):
+    """Hopf normal form in Cartesian coordinates plus a decoupled stable
+    direction: r' = g(r) r, θ' = 1 + b r², z' = −z, with
+    g = μ − r² (supercritical) or μ + r² − r⁴ (subcritical with quintic term)."""
+    def f(t, x, mu):
+        x = np.asarray(x, float)
+        r2 = x[0] ** 2 + x[1] ** 2
+        g = mu - r2 if kind == "super" else mu + r2 - r2 ** 2
+        w = 1.0 + B_FREQ * r2
+        return np.array([g * x[0] - w * x[1], w * x[0] + g * x[1], -x[2]])
+    return ContinuationProblem(f, [0.0, 0.0, 0.0], x_scale=[1.0, 1.0, 1.0], param_name="mu")
+
+
+def _hopf(pb):
+    eq = continue_equilibria(pb, -0.5, 0.5, ContinuationOptions(ds=0.05, ds_max=0.1))
+    hs = eq.of("H")
+    assert len(hs) == 1
+    return eq, hs[0]
+
+
+def test_normal_form_supercritical_amplitude_period_multipliers():
+    pb = normal_form("super")
+    eq, H = _hopf(pb)
+    assert abs(H.param) < 1e-5 and abs(H.period_s - 2 * np.pi) < 1e-6
+    # origin stable for μ < 0, unstable for μ > 0
+    assert np.all(eq.stable[eq.param < -1e-3]) and not np.any(eq.stable[eq.param > 1e-3])
+    o = ContinuationOptions(ds=0.05, ds_max=0.1, p_min=-0.5, p_max=0.5, max_steps=80)
+    cb = continue_cycles(pb, options=o, from_hopf=H, amplitude0=0.05)
+    assert cb.stop_reason == "parameter bound"
+    mu, a = cb.param, cb.amplitude
+    assert np.all(mu > 0) and mu.max() > 0.4
+    np.testing.assert_allclose(a, np.sqrt(mu), rtol=1e-5)              # r = √μ
+    np.testing.assert_allclose(cb.period_s, 2 * np.pi / (1 + B_FREQ * mu), rtol=1e-6)
+    # non-trivial multipliers: radial exp(T g'(r) r) = exp(−2μT), axial exp(−T)
+    for m, T, p in zip(cb.values, cb.period_s, mu):
+        np.testing.assert_allclose(np.sort(np.abs(m)), np.sort([np.exp(-2 * p * T), np.exp(-T)]),
+                                   rtol=1e-4, atol=1e-7)
+    # the end point sits on the lower Hopf point, where the radial multiplier is 1 too
+    assert np.all(cb.stable[:-1])
+    assert np.max(np.abs(cb.trivial_multiplier[:-1] - 1.0)) < 1e-6
+    assert not cb.of("LPC") and not cb.of("PD") and not cb.of("NS")
+
+
+def test_normal_form_subcritical_fold_of_cycles():
+    """μ + r² − r⁴ = 0: unstable cycles from H at μ = 0 for μ < 0, fold (LPC)
+    at μ = −1/4, r² = 1/2, stable cycles beyond."""
+    pb = normal_form("sub")
+    _, H = _hopf(pb)
+    o = ContinuationOptions(ds=0.05, ds_max=0.3, p_min=-0.5, p_max=0.3, max_steps=60)
+    cb = continue_cycles(pb, options=o, from_hopf=H, amplitude0=0.05)
+    lpc = cb.of("LPC")
+    assert len(lpc) == 1
+    assert abs(lpc[0].param + 0.25) < 1e-4
+    r = np.sqrt(lpc[0].x[0] ** 2 + lpc[0].x[1] ** 2)
+    assert abs(r - np.sqrt(0.5)) < 5e-3
+    # at the fold a second multiplier is +1 (double multiplier 1 with the trivial one)
+    assert np.min(np.abs(lpc[0].values - 1.0)) < 0.02
+    k = lpc[0].index
+    assert not np.any(cb.stable[:k - 1]) and np.all(cb.stable[k + 2:])
+    # upper branch r² = (1 + √(1 + 4μ))/2
+    up = cb.param[k + 2:]
+    np.testing.assert_allclose(cb.amplitude[k + 2:] ** 2, 0.5 * (1 + np.sqrt(1 + 4 * up)), rtol=1e-5)
+    d = json.loads(json.dumps(cb.to_dict()))
+    assert d["special_points"][0]["label"] == "LPC"
+
+
+def test_bad_options_and_start_raise():
+    with pytest.raises(ContinuationError, match="ds"):
+        ContinuationOptions(ds=-1.0)
+    with pytest.raises(ContinuationError, match="method"):
+        ContinuationOptions(method="Euler")
+    pb = normal_form("super")
+    with pytest.raises(ContinuationError):
+        continue_cycles(pb, options=ContinuationOptions())
+
+
+# --------------------------------------------------------------------------
+# minimal model, low-damping variant with two Hopf points
+# --------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def minimal_steep2():
+    from mtb_mbs.params import load_params
+    from mtb_mbs.reduced import make_model
+    return make_model("minimal", load_params(overrides={"friction.characteristic": "steep2",
+                                                         "damping.modal_damping_ratio": 0.002}))
+
+
+@pytest.fixture(scope="module")
+def eq_branch(minimal_steep2):
+    pb = ContinuationProblem.velocity(minimal_steep2)
+    return pb, continue_equilibria(pb, 30 * KMH, 0.5 * KMH, ContinuationOptions(ds=0.2, ds_max=1.0))
+
+
+@pytest.fixture(scope="module")
+def cycle_branch(eq_branch):
+    pb, eq = eq_branch
+    H = max(eq.of("H"), key=lambda h: h.param)
+    o = ContinuationOptions(ds=0.5, ds_max=8.0, max_steps=120, rtol=1e-9, p_min=0.1)
+    return continue_cycles(pb, options=o, from_hopf=H)
+
+
+def test_equilibrium_branch_hopf_points_match_sweep(minimal_steep2, eq_branch):
+    from mtb_mbs.stability import find_hopf_points
+    _, eq = eq_branch
+    ref = find_hopf_points(minimal_steep2, v_max_kmh=30, v_min_kmh=0.5, n=60)
+    hs = sorted(eq.of("H"), key=lambda h: -h.param)
+    assert len(hs) == len(ref) == 2
+    for h, r in zip(hs, ref):
+        assert abs(h.param - r.v_v) / KMH < 0.05
+        assert abs(h.freq_hz - r.freq_hz) < 0.01
+    # unstable exactly between the two Hopf points
+    inside = (eq.param < hs[0].param - 1e-3) & (eq.param > hs[1].param + 1e-3)
+    outside = (eq.param > hs[0].param + 1e-3) | (eq.param < hs[1].param - 1e-3)
+    assert not np.any(eq.stable[inside]) and np.all(eq.stable[outside])
+    assert eq.stop_reason == "reached v_end" and abs(eq.param[-1] - 0.5 * KMH) < 1e-9
+
+
+def test_cycle_branch_connects_the_hopf_points(eq_branch, cycle_branch):
+    _, eq = eq_branch
+    cb = cycle_branch
+    h_hi, h_lo = sorted(eq.of("H"), key=lambda h: -h.param)
+    assert cb.stop_reason.startswith("amplitude -> 0")
+    end = cb.of("H")
+    assert len(end) == 1 and abs(end[0].param - h_lo.param) / KMH < 0.05
+    # amplitude -> 0 at both ends, period -> 2π/ω of the Hopf points
+    scale = 1e-3
+    assert cb.amplitude[0] < 3 * scale and cb.amplitude[-1] < 0.1 * scale
+    assert abs(cb.period_s[0] - h_hi.period_s) / h_hi.period_s < 2e-3
+    assert abs(cb.period_s[-1] - h_lo.period_s) / h_lo.period_s < 2e-3
+    assert cb.amplitude.max() > 30 * scale
+    # the whole branch lies between the Hopf points
+    assert np.all(cb.param <= h_hi.param + 1e-6) and np.all(cb.param >= h_lo.param - 1e-6)
+
+
+def test_cycles_stable_supercritical_and_trivial_multiplier(cycle_branch):
+    cb = cycle_branch
+    near = cb.param > cb.param[0] - 0.3 * KMH
+    assert near.sum() >= 2
+    assert np.all(cb.stable[near])          # supercritical: cycles born stable
+    # the end point sits on the lower Hopf point, where the radial multiplier is 1 too
+    assert np.all(cb.stable[:-1])
+    assert np.max(np.abs(cb.trivial_multiplier[:-1] - 1.0)) < 1e-6
+    assert not cb.of("LPC") and not cb.of("NS") and not cb.of("PD")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("v_kmh", [14.0, 9.0, 4.0])
+def test_cycle_amplitude_matches_time_simulation(minimal_steep2, cycle_branch, v_kmh):
+    """Independent check: simulate from a kicked quasi-steady state until
+    the motion settles and compare its half peak-to-peak yaw."""
+    from mtb_mbs.stability.timesim import simulate
+    cb = cycle_branch
+    order = np.argsort(cb.param)
+    a_branch = np.interp(v_kmh * KMH, cb.param[order], cb.amplitude[order])
+    x0 = np.asarray(minimal_steep2.steady_state(v_kmh * KMH), float)
+    x0[0] += 0.03
+    sim = simulate(minimal_steep2, v_kmh * KMH, 12.0, x_init=x0, method="LSODA", rtol=1e-8,
+                   n_out=24001)
+    tail = sim.X[sim.t > 11.0, 0]
+    a_sim = 0.5 * float(np.ptp(tail))
+    assert abs(a_sim - a_branch) / a_branch < 0.03
