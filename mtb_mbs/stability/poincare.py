@@ -105,10 +105,8 @@ def poincare_section(model, v_v: float, x0=None, t_transient: float = 2.0, t_rec
     def f(t, y):
         return model.rhs(t, y, v_v) if u_B is None else model.rhs(t, y, v_v, u_B)
 
-    atol = None if scale is None else rtol * scale
-    kw = dict(method=method, rtol=rtol, max_step=max_step)
-    if atol is not None:
-        kw["atol"] = atol
+    atol = rtol * (np.maximum(np.abs(x0), 1e-3) if scale is None else scale)
+    kw = dict(method=method, rtol=rtol, atol=atol, max_step=max_step)
     if t_transient > 0:
         s0 = solve_ivp(f, (0.0, t_transient), x0, **kw)
         if not s0.success:
@@ -129,18 +127,18 @@ def poincare_section(model, v_v: float, x0=None, t_transient: float = 2.0, t_rec
 
 
 def classify(points, *, scale=None, tol: float = 1e-4, k_max: int = 12,
-             min_points: int = 30, curve_ratio: float = 2.5) -> str:
+             min_points: int = 30, curve_linearity: float = 0.25, curve_gap: float = 0.15) -> str:
     """Type of motion from its section points (m, n).
 
     Coordinates are divided by ``scale`` (default: the points' overall
     spread).  * "fixed point": all points within ``tol`` of each other
     (relative to max(spread, |mean|)); * "periodic-k": points repeat with
-    period k ≤ k_max (x_i ≈ x_{i+k}); * "quasi-periodic (closed curve)": ordered
-    by angle about their centroid in the plane of the two main principal
-    components the points form one loop — the length of that polygon is at most
-    ``curve_ratio`` × the perimeter 2π r̄ of the mean radius and no angular gap
-    exceeds a quarter turn; * otherwise "chaotic/undetermined" (also when fewer
-    than ``min_points`` points are available for the curve test).
+    period k ≤ k_max (x_i ≈ x_{i+k}); * "quasi-periodic (closed curve)": the
+    points lie on one connected curve (:func:`curve_measures`: local linearity
+    < ``curve_linearity`` and largest spanning-tree gap < ``curve_gap`` × the
+    diameter; an invariant circle of the map, not tested for closedness) ;
+    * otherwise "chaotic/undetermined" (also when fewer than ``min_points``
+    points are available for the curve test, or a transient still drifts).
     """
     P = np.asarray(points, float)
     if P.ndim != 2 or P.shape[0] < 2:
@@ -160,19 +158,29 @@ def classify(points, *, scale=None, tol: float = 1e-4, k_max: int = 12,
     if m < min_points:
         return "chaotic/undetermined"
     C = Q - Q.mean(axis=0)
-    _, sv, Vt = np.linalg.svd(C, full_matrices=False)
-    Y = C @ Vt[:2].T
-    Y = Y / (np.std(Y, axis=0) + 1e-300)          # an elongated loop becomes round
-    ang = np.arctan2(Y[:, 1], Y[:, 0])
-    order = np.argsort(ang)
-    Z = C[order]
-    length = float(np.sum(np.linalg.norm(np.diff(np.vstack([Z, Z[:1]]), axis=0), axis=1)))
-    # perimeter of the loop in the original (scaled) coordinates, estimated from its radii
-    r = np.linalg.norm(C, axis=1)
-    perimeter = 2 * np.pi * float(np.mean(r))
-    gaps = np.diff(np.concatenate([np.sort(ang), [np.sort(ang)[0] + 2 * np.pi]]))
-    rad = np.linalg.norm(Y, axis=1)
-    hole = float(np.min(rad)) > 0.2 * float(np.mean(rad))    # a loop, not a filled disc
-    if length <= curve_ratio * perimeter and float(np.max(gaps)) < 0.5 * np.pi and hole:
+    lin, gap = curve_measures(C)
+    if lin < curve_linearity and gap < curve_gap:
         return "quasi-periodic (closed curve)"
     return "chaotic/undetermined"
+
+
+def curve_measures(C, k: int = 8):
+    """(local linearity, largest gap) of a point set (m, n): the median over
+    the points of σ₂/σ₁ of their k-nearest-neighbour patch (≈ 0 on a curve,
+    O(1) for a cloud) and the longest edge of the minimum spanning tree
+    relative to the set's diameter (small: one connected curve)."""
+    from scipy.sparse.csgraph import minimum_spanning_tree
+    from scipy.spatial import cKDTree
+    from scipy.spatial.distance import pdist, squareform
+    C = np.asarray(C, float)
+    k = min(k, C.shape[0] - 1)
+    _, idx = cKDTree(C).query(C, k=k + 1)
+    ratios = []
+    for i in range(C.shape[0]):
+        N = C[idx[i]] - C[idx[i]].mean(axis=0)
+        sv = np.linalg.svd(N, compute_uv=False)
+        ratios.append(sv[1] / sv[0] if sv[0] > 0 else 1.0)
+    D = squareform(pdist(C))
+    diam = float(D.max())
+    mst = minimum_spanning_tree(D).toarray()
+    return float(np.median(ratios)), float(mst.max() / diam) if diam > 0 else 1.0
