@@ -43,6 +43,9 @@ def register(subparsers) -> None:
     s.add_argument("--cycle-at", type=float, action="append", default=[], metavar="KMH",
                    help="also compute the stable limit cycle at this velocity (shooting + Floquet "
                         "multipliers; repeatable): amplitude, period, mean attraction, stick share")
+    s.add_argument("--continuation", action="store_true",
+                   help="pseudo-arclength continuation: equilibria over [v_min, v_max], cycles from "
+                        "the highest Hopf point; prints the special points (H, LP, BP, LPC, NS, PD, BPC)")
     s.add_argument("--json", action="store_true")
     s.add_argument("-o", "--output", metavar="DIR", help="write stability.json and PNG plots here")
     s.set_defaults(func=cmd_stability)
@@ -189,6 +192,9 @@ def cmd_stability(args) -> int:
     if args.cycle_at:
         res["cycles"] = cycles(args.model, p, args.cycle_at, opts, args.control,
                                res.get("gain_Wb_per_rad", 0.0))
+    if args.continuation:
+        res["continuation"] = continuation(args.model, p, opts, args.v_max_kmh, args.v_min_kmh,
+                                           args.control)
     if args.output:
         d = Path(args.output)
         d.mkdir(parents=True, exist_ok=True)
@@ -224,6 +230,12 @@ def cmd_stability(args) -> int:
                   f"({'stable' if c['stable'] else 'unstable'}), mean attraction "
                   f"{c['mean_attraction_N'] / 1e3:.1f} kN (quasi-steady {c['steady_attraction_N'] / 1e3:.1f} kN), "
                   f"stick share {100 * c['stick_share']:.1f} %")
+    for kind, br in (res.get("continuation") or {}).items():
+        pts = br["special_points"]
+        print(f"# continuation {kind}: {len(br['param'])} points ({br['stop_reason']}); special points: "
+              + ("; ".join(f"{q['label']} {q['v_kmh']:.3f} km/h"
+                           + (f" {q['freq_hz']:.2f} Hz" if q['freq_hz'] else "") for q in pts)
+                 or "none"))
     if args.output:
         print("# wrote " + ", ".join(res["plots"]))
     return 0
@@ -254,4 +266,28 @@ def cycles(model_name, params, v_kmh_list, model_options, control="none", gain=0
                     "max_floquet_modulus": c.orbit.max_multiplier, "stable": c.orbit.stable,
                     "mean_attraction_N": c.mean_attraction_N,
                     "steady_attraction_N": c.steady_attraction_N, "stick_share": c.stick_share})
+    return out
+
+
+def continuation(model_name, params, model_options, v_max_kmh, v_min_kmh, control="none") -> dict:
+    """``--continuation``: Branch.to_dict() of the equilibria (v_max → v_min)
+    and of the cycles from the highest Hopf point (open loop only)."""
+    from mtb_mbs.reduced import make_model
+    from mtb_mbs.stability.continuation import (ContinuationError, ContinuationOptions,
+                                                ContinuationProblem, continue_cycles,
+                                                continue_equilibria)
+    if control != "none":
+        raise ContinuationError("--continuation: open loop only (use --control none)")
+    model = make_model(model_name, params, **(model_options or {}))
+    pb = ContinuationProblem.velocity(model)
+    eq = continue_equilibria(pb, v_max_kmh * KMH, v_min_kmh * KMH,
+                             ContinuationOptions(ds=0.2, ds_max=1.0, max_steps=1000))
+    out = {"equilibria": eq.to_dict()}
+    hs = eq.of("H")
+    if hs:
+        h = max(hs, key=lambda q: q.param)
+        cb = continue_cycles(pb, options=ContinuationOptions(
+            ds=0.5, ds_max=8.0, max_steps=150, rtol=1e-9, p_min=v_min_kmh * KMH,
+            p_max=v_max_kmh * KMH), from_hopf=h)
+        out["cycles"] = cb.to_dict()
     return out

@@ -182,3 +182,18 @@ def test_cycle_amplitude_matches_time_simulation(minimal_steep2, cycle_branch, v
     tail = sim.X[sim.t > 11.0, 0]
     a_sim = 0.5 * float(np.ptp(tail))
     assert abs(a_sim - a_branch) / a_branch < 0.03
+
+
+def test_cli_continuation_json(capsys):
+    """`mtb-mbs stability --continuation --json`: reference minimal model,
+    stable everywhere (docs/model_reduced.md §4): one stable equilibrium
+    branch without special points, no cycle branch."""
+    from mtb_mbs.cli import main
+    assert main(["stability", "--model", "minimal", "--v-max-kmh", "30", "--n", "10",
+                 "--continuation", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    c = d["continuation"]
+    assert "cycles" not in c
+    eq = c["equilibria"]
+    assert eq["special_points"] == [] and all(eq["stable"])
+    assert abs(eq["v_kmh"][0] - 30) < 1e-9 and abs(eq["v_kmh"][-1] - 0.5) < 1e-9
