@@ -87,11 +87,85 @@ def test_normal_form_subcritical_fold_of_cycles():
     assert d["special_points"][0]["label"] == "LPC"
 
 
+@pytest.mark.parametrize("corrector,predictor", [("moore-penrose", "tangent"),
+                                                  ("arclength", "secant"),
+                                                  ("moore-penrose", "secant")])
+def test_corrector_variants_find_the_same_fold(corrector, predictor):
+    pb = normal_form("sub")
+    _, H = _hopf(pb)
+    o = ContinuationOptions(ds=0.05, ds_max=0.3, p_min=-0.5, p_max=0.3, max_steps=60,
+                            corrector=corrector, predictor=predictor)
+    lpc = continue_cycles(pb, options=o, from_hopf=H, amplitude0=0.05).of("LPC")
+    assert len(lpc) == 1 and abs(lpc[0].param + 0.25) < 1e-4
+
+
+def test_natural_parameter_continuation_stops_at_the_fold():
+    """Natural-parameter continuation cannot pass a fold of cycles: it stops
+    near μ = −1/4 without crossing it."""
+    pb = normal_form("sub")
+    _, H = _hopf(pb)
+    o = ContinuationOptions(ds=0.05, ds_max=0.3, p_min=-0.5, p_max=0.3, max_steps=60,
+                            corrector="natural")
+    cb = continue_cycles(pb, options=o, from_hopf=H, amplitude0=0.05)
+    assert cb.stop_reason == "step size below ds_min"
+    assert -0.25 <= cb.param.min() < -0.24 and np.all(np.diff(cb.param) < 0)
+    np.testing.assert_allclose(cb.amplitude ** 2, 0.5 * (1 - np.sqrt(1 + 4 * cb.param)), rtol=1e-5)
+
+
+def test_fold_and_branch_point_of_equilibria():
+    """ẋ = μ − x² (fold at μ = 0) and ẋ = μ x − x³ on x = 0 (pitchfork: branch
+    point at μ = 0), plus a decoupled stable direction."""
+    fold = ContinuationProblem(lambda t, x, mu: np.array([mu - x[0] ** 2, -x[1]]), [1.0, 0.0],
+                               x_scale=[1.0, 1.0])
+    eq = continue_equilibria(fold, 1.0, 2.0, ContinuationOptions(ds=0.05, ds_max=0.2, p_min=-1.0,
+                                                                 max_steps=60),
+                             x_guess=[1.0, 0.0])
+    # continued towards larger μ (window [1, 2]): no fold inside
+    assert not eq.of("LP")
+    eq = continue_equilibria(fold, 1.0, -1.0, ContinuationOptions(ds=0.05, ds_max=0.2, max_steps=60),
+                             x_guess=[1.0, 0.0])
+    lp = eq.of("LP")
+    assert len(lp) == 1 and abs(lp[0].param) < 1e-6 and abs(lp[0].x[0]) < 2e-3
+    # past the fold on the lower branch x = −√μ (unstable: f'(x) = −2x > 0)
+    assert eq.states[-1, 0] < 0 and not eq.stable[-1] and eq.stable[0]
+    pitch = ContinuationProblem(lambda t, x, mu: np.array([mu * x[0] - x[0] ** 3, -x[1]]),
+                                [0.0, 0.0], x_scale=[1.0, 1.0])
+    eq = continue_equilibria(pitch, -0.5, 0.5, ContinuationOptions(ds=0.05, ds_max=0.2))
+    bp = eq.of("BP")
+    assert len(bp) == 1 and abs(bp[0].param) < 1e-6 and not eq.of("LP") and not eq.of("H")
+
+
+def test_neimark_sacker_of_a_cycle_analytic():
+    """Limit cycle r1 = 1 (ω1 = 1, T = 2π) times a focus z' = (μ + iω2) z − |z|²z:
+    the cycle (r1 = 1, z = 0) has the complex multipliers e^{2π(μ ± iω2)}, which
+    leave the unit circle at μ = 0 (NS, ω2 = √2 non-resonant)."""
+    w2 = np.sqrt(2.0)
+
+    def f(t, x, mu):
+        r1 = x[0] ** 2 + x[1] ** 2
+        r2 = x[2] ** 2 + x[3] ** 2
+        return np.array([(1 - r1) * x[0] - x[1], x[0] + (1 - r1) * x[1],
+                         (mu - r2) * x[2] - w2 * x[3], w2 * x[2] + (mu - r2) * x[3]])
+    pb = ContinuationProblem(f, [1.0, 0, 0, 0], x_scale=[1.0] * 4, param_name="mu")
+    o = ContinuationOptions(ds=0.05, ds_max=0.1, p_min=-0.3, p_max=0.3, max_steps=40)
+    cb = continue_cycles(pb, -0.2, o, orbit=(np.array([1.0, 0, 0, 0]), 2 * np.pi), direction=+1)
+    ns = cb.of("NS")
+    assert len(ns) == 1 and abs(ns[0].param) < 1e-5
+    assert not cb.of("PD") and not cb.of("LPC")
+    for m, mu in zip(cb.values, cb.param):
+        cpx = m[np.abs(m.imag) > 1e-6]
+        np.testing.assert_allclose(np.abs(cpx), np.exp(2 * np.pi * mu), rtol=1e-5)
+        np.testing.assert_allclose(np.abs(np.angle(cpx)), 2 * np.pi * w2 - 2 * np.pi * 1, rtol=1e-5)
+    assert np.all(cb.stable[cb.param < -1e-3]) and not np.any(cb.stable[cb.param > 1e-3])
+
+
 def test_bad_options_and_start_raise():
     with pytest.raises(ContinuationError, match="ds"):
         ContinuationOptions(ds=-1.0)
     with pytest.raises(ContinuationError, match="method"):
         ContinuationOptions(method="Euler")
+    with pytest.raises(ContinuationError, match="corrector"):
+        ContinuationOptions(corrector="newton")
     pb = normal_form("super")
     with pytest.raises(ContinuationError):
         continue_cycles(pb, options=ContinuationOptions())

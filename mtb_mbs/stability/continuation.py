@@ -194,6 +194,8 @@ class ContinuationOptions:
     refine_tol: float = 1e-6          # |Δp| of the bisection/secant refinement (SI)
     rtol: float = 1e-10               # cycles: integrator tolerance (scaled atol = rtol)
     method: str = "DOP853"            # cycles: solve_ivp method
+    corrector: str = "arclength"      # "arclength" | "moore-penrose" | "natural"
+    predictor: str = "tangent"        # "tangent" | "secant"
     amplitude_stop: float = 1e-2      # cycles: stop below this amplitude (units of x_scale[measure])
     n_samples: int = 400              # cycles: samples per period for max/min/amplitude
 
@@ -211,12 +213,52 @@ class ContinuationOptions:
         for k in ("max_steps", "max_newton_iter", "n_samples"):
             if int(getattr(self, k)) < 1:
                 bad(k, getattr(self, k), ">= 1")
+        if self.corrector not in CORRECTORS:
+            bad("corrector", self.corrector, ", ".join(CORRECTORS))
+        if self.predictor not in ("tangent", "secant"):
+            bad("predictor", self.predictor, "tangent, secant")
         if self.method not in ("RK45", "DOP853", "Radau", "BDF", "LSODA", "RK23"):
             bad("method", self.method, "RK45, DOP853, Radau, BDF, LSODA, RK23")
 
 
 class _NoConvergence(Exception):
     pass
+
+
+#: corrector conditions: pseudo-arclength τ·(z − z_pred) = 0; Moore–Penrose
+#: (MatCont, thesis §3.5.1 footnote: each Newton step orthogonal to the current
+#: tangent, which is updated with the Jacobian); natural parameter p = p_pred.
+CORRECTORS = ("arclength", "moore-penrose", "natural")
+
+
+def _predict(o, pt, ds, ip):
+    """Predictor direction d (unit, from the tangent or the secant) and z_pred.
+    Natural-parameter steps move p by ds (scaled) along d."""
+    d = pt.tau if (o.predictor == "tangent" or pt.sec is None) else pt.sec
+    if o.corrector == "natural":
+        if abs(d[ip]) < 1e-8:
+            raise _NoConvergence          # at a fold: natural continuation cannot pass
+        return d, pt.z + ds * d / abs(d[ip])
+    return d, pt.z + ds * d
+
+
+def _constraint(o, d, z, z_pred, ip):
+    """(row, residual) of the extra equation of the corrector."""
+    if o.corrector == "natural":
+        row = np.zeros_like(z); row[ip] = 1.0
+        return row, float(z[ip] - z_pred[ip])
+    if o.corrector == "moore-penrose":
+        return d, 0.0
+    return d, float(d @ (z - z_pred))
+
+
+def _mp_update(o, J, d):
+    """Moore–Penrose: the tangent of the current Jacobian (oriented like d)."""
+    if o.corrector != "moore-penrose":
+        return d
+    rhs = np.zeros(J.shape[0] + 1); rhs[-1] = 1.0
+    t = np.linalg.solve(np.vstack([J, d[None, :]]), rhs)
+    return t / np.linalg.norm(t)
 
 
 def _secant_refine(step, g0: float, g1: float, ds1: float, test, p_of, tol: float,
@@ -270,6 +312,7 @@ class _EqPoint:
     vecs: np.ndarray
     det: float
     iters: int
+    sec: np.ndarray | None = None
 
 
 def _eq_scaled(problem):
@@ -356,9 +399,13 @@ def continue_equilibria(problem: ContinuationProblem, v_start: float, v_end: flo
 
     def correct(z_pred, tau):
         z = z_pred.copy()
+        d = tau
         for it in range(1, o.max_newton_iter + 1):
-            r = np.concatenate([H(z), [tau @ (z - z_pred)]])
-            A = np.vstack([Hz(z), tau[None, :]])
+            J = Hz(z)
+            d = _mp_update(o, J, d)
+            row, c = _constraint(o, d, z, z_pred, n)
+            r = np.concatenate([H(z), [c]])
+            A = np.vstack([J, row[None, :]])
             dz = np.linalg.solve(A, -r)
             z = z + dz
             if not np.all(np.isfinite(z)):
@@ -373,8 +420,11 @@ def continue_equilibria(problem: ContinuationProblem, v_start: float, v_end: flo
         return _EqPoint(z=z, tau=tau, eig=w, vecs=V, det=det, iters=it)
 
     def step_from(pt, ds):
-        zc, it = correct(pt.z + ds * pt.tau, pt.tau)
-        return make(zc, pt.tau, it, pt.eig)
+        d, zp = _predict(o, pt, ds, n)
+        zc, it = correct(zp, d)
+        new = make(zc, pt.tau, it, pt.eig)
+        new.sec = (zc - pt.z) / np.linalg.norm(zc - pt.z)
+        return new
 
     def hopf_test(pt):
         c = critical_pair(pt.eig)
@@ -476,6 +526,7 @@ class _CyclePoint:
     xmin: float
     det: float
     iters: int
+    sec: np.ndarray | None = None
 
 
 class _Shooting:
@@ -629,16 +680,19 @@ def continue_cycles(problem: ContinuationProblem, v_start: float | None = None,
     p_lo = max(o.p_min, problem.p_bounds[0])
     p_hi = min(o.p_max, problem.p_bounds[1])
 
-    def newton(z_pred, tau, u_ref, g_ref, J):
+    def newton(z_pred, tau, u_ref, g_ref, J, oc=o):
         """Chord Newton on [shooting; phase; arclength] with Jacobian J (n+1, n+2)."""
         z = z_pred.copy()
         fresh = J is None
         if J is None:
             J = sh.jacobian(z, u_ref, g_ref)[0]
         rn_old = np.inf
+        d = tau
         for it in range(1, o.max_newton_iter + 1):
-            r = np.concatenate([sh.residual(z, u_ref, g_ref), [tau @ (z - z_pred)]])
-            A = np.vstack([J, tau[None, :]])
+            d = _mp_update(oc, J, d)
+            row, c = _constraint(oc, d, z, z_pred, n + 1)
+            r = np.concatenate([sh.residual(z, u_ref, g_ref), [c]])
+            A = np.vstack([J, row[None, :]])
             dz = np.linalg.solve(A, -r)
             step = np.max(np.abs(dz))
             if step > 0.5 * rn_old and not fresh:
@@ -674,8 +728,11 @@ def continue_cycles(problem: ContinuationProblem, v_start: float | None = None,
         fu = problem.f(u_ref * xs, pt.z[n + 1] * sh.ps) / xs
         g_ref = fu / np.linalg.norm(fu)
         Jr = pt.J.copy(); Jr[n, :n] = g_ref; Jr[n, n:] = 0.0
-        zc, it = newton(pt.z + ds * pt.tau, pt.tau, u_ref, g_ref, Jr)
-        return make(zc, pt.tau, it, u_ref, g_ref)
+        d, zp = _predict(o, pt, ds, n + 1)
+        zc, it = newton(zp, d, u_ref, g_ref, Jr)
+        new = make(zc, pt.tau, it, u_ref, g_ref)
+        new.sec = (zc - pt.z) / np.linalg.norm(zc - pt.z)
+        return new
 
     # first point
     z0 = np.concatenate([u0, [1.0], [p0 / sh.ps]])
@@ -684,7 +741,7 @@ def continue_cycles(problem: ContinuationProblem, v_start: float | None = None,
         # correct the first orbit with the arclength condition on the amplitude
         tau_h = np.concatenate([q.real / np.linalg.norm(q.real), [0.0, 0.0]])
         zp = z0
-        zc, it = newton(zp, tau_h, u_ref, g, None)
+        zc, it = newton(zp, tau_h, u_ref, g, None, replace(o, corrector="arclength"))
         first = make(zc, tau_h, it, u_ref, g)
         # orient: continue away from the Hopf point (amplitude grows)
         if first.tau[:n] @ q.real < 0:
