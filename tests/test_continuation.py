@@ -271,3 +271,55 @@ def test_cli_continuation_json(capsys):
     eq = c["equilibria"]
     assert eq["special_points"] == [] and all(eq["stable"])
     assert abs(eq["v_kmh"][0] - 30) < 1e-9 and abs(eq["v_kmh"][-1] - 0.5) < 1e-9
+
+
+def test_period_doubling_of_a_cycle_analytic():
+    """Möbius-band flow: cycle r = 1 (θ' = 1, T = 2π); the perturbation
+    (ρ = r − 1, w) written in a frame turning by θ/2, (a, b) = R(−θ/2)(ρ, w),
+    obeys a' = μa − a³, b' = −b, so after one turn it is flipped: multipliers
+    −e^{2πμ} and −e^{−2π}; PD at μ = 0."""
+    def f(t, X, mu):
+        x, y, w = X
+        r = np.hypot(x, y)
+        th = np.arctan2(y, x)
+        rho = r - 1.0
+        c, s = np.cos(th / 2), np.sin(th / 2)
+        a, b = c * rho + s * w, -s * rho + c * w
+        da, db = mu * a - a ** 3, -b
+        drho = -0.5 * w + c * da - s * db
+        dw = 0.5 * rho + s * da + c * db
+        return np.array([drho * np.cos(th) - r * np.sin(th), drho * np.sin(th) + r * np.cos(th), dw])
+    pb = ContinuationProblem(f, [1.0, 0.0, 0.0], x_scale=[1.0] * 3, param_name="mu")
+    o = ContinuationOptions(ds=0.05, ds_max=0.1, p_min=-0.3, p_max=0.3, max_steps=40)
+    cb = continue_cycles(pb, -0.2, o, orbit=(np.array([1.0, 0.0, 0.0]), 2 * np.pi), direction=+1)
+    pd = cb.of("PD")
+    assert len(pd) == 1 and abs(pd[0].param) < 1e-5
+    assert not cb.of("NS") and not cb.of("LPC")
+    for m, mu in zip(cb.values, cb.param):
+        np.testing.assert_allclose(np.sort(m.real), np.sort([-np.exp(2 * np.pi * mu), -np.exp(-2 * np.pi)]),
+                                   rtol=1e-5, atol=1e-8)
+    assert np.max(np.abs(cb.trivial_multiplier - 1)) < 1e-6
+
+
+def test_named_parameter_damping_ratio(minimal_steep2):
+    """Freed parameter damping.modal_damping_ratio at 12 km/h: the Hopf point
+    in ζ is where the critical pair of the model built with that ζ has zero real
+    part; below it the equilibrium is unstable."""
+    from mtb_mbs.params import load_params
+    from mtb_mbs.reduced import make_model
+    from mtb_mbs.stability import eigen_analysis
+    p = load_params(overrides={"friction.characteristic": "steep2"})
+    v = 12 * KMH
+    pb = ContinuationProblem.named_parameter(lambda q: make_model("minimal", q), p,
+                                             "damping.modal_damping_ratio", v, p_bounds=(0.0, 1.0))
+    eq = continue_equilibria(pb, 0.01, 0.001, ContinuationOptions(ds=0.1, ds_max=0.5))
+    hs = eq.of("H")
+    assert len(hs) == 1 and 0.002 < hs[0].param < 0.01
+    z = hs[0].param
+    for dz, sign in ((-1e-4, 1), (1e-4, -1)):
+        q = load_params(overrides={"friction.characteristic": "steep2",
+                                   "damping.modal_damping_ratio": z + dz})
+        assert sign * eigen_analysis(make_model("minimal", q), v).crit_real > 0
+    assert np.all(eq.stable[eq.param > z + 1e-5]) and not np.any(eq.stable[eq.param < z - 1e-5])
+    with pytest.raises(ContinuationError, match="no field"):
+        ContinuationProblem.named_parameter(lambda q: make_model("minimal", q), p, "damping.zeta", v)
