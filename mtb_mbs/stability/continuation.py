@@ -9,9 +9,11 @@ tolerances) and the *algorithm* (:func:`continue_equilibria`,
 Equilibria: pseudo-arclength continuation of F(x, p) = 0 in scaled
 variables z = (x/x_s, p/p_s): tangent predictor z + Δs τ, Newton corrector
 on [F; τ·(z − z_pred)] = 0 (the augmented Jacobian also gives the next
-tangent, oriented by the previous one).  With small steps this reduces to
-natural-parameter continuation with a secant predictor, but it also passes
-folds.  Test functions (sign changes, refined by the secant method on the step
+tangent, oriented by the previous one), which also passes folds.
+``ContinuationOptions.corrector`` = "moore-penrose" (MatCont's corrector,
+thesis §3.5.1 footnote: Newton steps orthogonal to the tangent updated at
+every iterate) or "natural" (p fixed at the predicted value: natural-parameter
+continuation, stops at a fold); ``predictor`` = "tangent" or "secant".  Test functions (sign changes, refined by the secant method on the step
 length): H: Re of the critical complex pair; LP: dp/ds; BP: det of the
 augmented Jacobian.  Eigenvalues are tracked from point to point by nearest
 neighbour.
@@ -32,7 +34,6 @@ orbit (e.g. :func:`mtb_mbs.stability.periodic.find_periodic_orbit`).
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace, fields, is_dataclass
 from typing import Callable
 
