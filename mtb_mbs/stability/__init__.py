@@ -19,6 +19,11 @@ from mtb_mbs.stability.energy import (EnergySplit, energy_linear_mode,
 from mtb_mbs.stability.timesim import SimResult, simulate, limit_cycle_stats
 from mtb_mbs.stability.periodic import (PeriodicOrbit, ShootingError, find_periodic_orbit,
                                         poincare_map, poincare_points)
+from mtb_mbs.stability.branch import Branch, SpecialPoint
+from mtb_mbs.stability.continuation import (ContinuationError, ContinuationOptions,
+                                            ContinuationProblem, continue_cycles,
+                                            continue_equilibria)
+from mtb_mbs.stability.poincare import PoincareError, PoincareResult, classify, poincare_section
 
 __all__ = [
     "ParametricSystem", "SteadyStateError", "quasi_steady_state", "steady_branch",
@@ -28,4 +33,7 @@ __all__ = [
     "EnergySplit", "energy_linear_mode", "energy_per_cycle", "energy_sweep",
     "SimResult", "simulate", "limit_cycle_stats",
     "PeriodicOrbit", "ShootingError", "find_periodic_orbit", "poincare_map", "poincare_points",
+    "Branch", "SpecialPoint", "ContinuationError", "ContinuationOptions", "ContinuationProblem",
+    "continue_equilibria", "continue_cycles",
+    "PoincareError", "PoincareResult", "classify", "poincare_section",
 ]
