@@ -153,8 +153,16 @@ def _regularized_force(v_r, F_N, mu, eps):
 
 
 # --------------------------------------------------------------------------- laws
+class _KernelLaw:
+    """Laws whose μ(v) is the jitted kernel :func:`mu_k` (kind ``mu_kind``, ``mu_params``)."""
+
+    def mu(self, v):
+        """μ(|v|)."""
+        return _law_mu(self, v)
+
+
 @dataclass(frozen=True)
-class RationalLaw:
+class RationalLaw(_KernelLaw):
     """μ(v) = μ∞ (v + v₂)/(v + v₃)  (MODEL §4); μ(0) = μ∞ v₂/v₃, μ(∞) = μ∞.
 
     v₂ > v₃ gives a falling characteristic. Public constants (mainline magnet):
@@ -181,10 +189,6 @@ class RationalLaw:
         """Parameters of :func:`mu_k`."""
         return (self.mu_inf, self.v2_m_s, self.v3_m_s, 0.0)
 
-    def mu(self, v):
-        """μ(|v|)."""
-        return _law_mu(self, v)
-
     def dmu_dv(self, v):
         """dμ/dv = μ∞ (v₃ − v₂)/(v + v₃)²."""
         v = np.abs(np.asarray(v, dtype=float))
@@ -207,7 +211,7 @@ def _check_levels(mu_s, mu_k) -> tuple[float, float]:
 
 
 @dataclass(frozen=True)
-class ExponentialLaw:
+class ExponentialLaw(_KernelLaw):
     """μ(v) = μ_k + (μ_s − μ_k) exp(−δ_μ v)  (MODEL §4, δ_μ family of Paper E).
 
     0 < μ_k ≤ μ_s < 2; δ_μ > 0 in s/m sets the gradient, dμ/dv(0) = −δ_μ (μ_s − μ_k).
@@ -230,10 +234,6 @@ class ExponentialLaw:
         """Parameters of :func:`mu_k`."""
         return (self.mu_s, self.mu_k, self.delta_mu_s_per_m, 0.0)
 
-    def mu(self, v):
-        """μ(|v|)."""
-        return _law_mu(self, v)
-
     def dmu_dv(self, v):
         """dμ/dv = −δ_μ (μ_s − μ_k) exp(−δ_μ v)."""
         v = np.abs(np.asarray(v, dtype=float))
@@ -250,7 +250,7 @@ class ExponentialLaw:
 
 
 @dataclass(frozen=True)
-class StribeckLaw:
+class StribeckLaw(_KernelLaw):
     """μ(v) = μ_k + (μ_s − μ_k) exp(−(v/v_s)ⁿ), n ≥ 1  (MODEL §4).
 
     n ≥ 2 (strictly n > 1) gives a static plateau, dμ/dv(0) = 0; n = 1 is the
@@ -276,10 +276,6 @@ class StribeckLaw:
     def mu_params(self) -> tuple:
         """Parameters of :func:`mu_k`."""
         return (self.mu_s, self.mu_k, self.v_s_m_s, self.exponent)
-
-    def mu(self, v):
-        """μ(|v|)."""
-        return _law_mu(self, v)
 
     def dmu_dv(self, v):
         """dμ/dv = −(μ_s − μ_k) (n/v_s) (v/v_s)ⁿ⁻¹ exp(−(v/v_s)ⁿ)."""
