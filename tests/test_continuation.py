@@ -167,7 +167,7 @@ def test_bad_options_and_start_raise():
     with pytest.raises(ContinuationError, match="corrector"):
         ContinuationOptions(corrector="newton")
     pb = normal_form("super")
-    with pytest.raises(ContinuationError):
+    with pytest.raises(ContinuationError, match="from_hopf.*orbit"):
         continue_cycles(pb, options=ContinuationOptions())
 
 

@@ -425,7 +425,7 @@ def test_key_prefix():
 
 
 def test_law_to_dict_rejects_other():
-    with pytest.raises(FrictionError):
+    with pytest.raises(FrictionError, match="friction.law.*not a friction law.*allowed: RationalLaw"):
         law_to_dict(object())
 
 

@@ -200,7 +200,7 @@ def test_influence_coefficients_support():
     # x1, y1, y2 leave a rigid rotation (corners 1 and 2 share X = +pitch/2): rejected
     with pytest.raises(GeometryError, match="rigid-body"):
         influence_coefficients(K, (0, 1, 4))
-    with pytest.raises(GeometryError):
+    with pytest.raises(GeometryError, match=r"fixed_dofs.*\[0, 12\)"):
         influence_coefficients(K, (0, 12))
 
 
@@ -238,7 +238,7 @@ def test_pivot_transform_fixes_pivot_point():
         u = rigid_link(*piv[k]) @ q[k]
         assert np.allclose(u[:2], 0.0, atol=1e-14)
         assert u[2] == pytest.approx(beta[k])
-    with pytest.raises(GeometryError):
+    with pytest.raises(GeometryError, match=r"pivots shape \(3, 2\).*\(4, 2\)"):
         pivot_transform(np.zeros((3, 2)))
 
 

@@ -55,7 +55,11 @@ def test_beam_mesh_volume_equals_section_area():
         assert closed(m)
         assert m.volume == pytest.approx(sec.A_m2 * 1.3, rel=1e-9)
         b, bi = hollow_square_dims(sec)
-        assert (b**4 - bi**4) / 12 == pytest.approx(sec.I_m4, rel=1e-9) or bi == 0.0
+        assert b**2 - bi**2 == pytest.approx(sec.A_m2, rel=1e-9)        # the mesh's section area
+        if bi > 0.0:   # hollow square with the section's A and I
+            assert (b**4 - bi**4) / 12 == pytest.approx(sec.I_m4, rel=1e-9)
+        else:          # I < A²/12 (the solid square's) is out of reach: solid square of the same area
+            assert sec.I_m4 < b**4 / 12
         lo, hi = m.bounds
         assert lo[0] == pytest.approx(0.0) and hi[0] == pytest.approx(1.3)
         assert np.allclose([lo[1], lo[2]], [-b / 2, -b / 2]) and np.allclose([hi[1], hi[2]], [b / 2, b / 2])

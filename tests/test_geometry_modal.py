@@ -29,7 +29,11 @@ def attracted():
 
 def test_mass_matrix():
     M = mass_matrix(F0)
-    assert np.allclose(np.diag(M), np.tile([180.0, 180.0, 15.5], 4))
+    m, J = F0.magnet_mass_kg, F0.magnet_yaw_inertia_kgm2      # rigid corner magnets (MODEL §2)
+    assert np.allclose(np.diag(M), np.tile([m, m, J], 4))
+    # scales with the layout's inertia, not a stored default
+    f2 = dataclasses.replace(F0, magnet_mass_kg=2 * m, magnet_yaw_inertia_kgm2=3 * J)
+    assert np.allclose(np.diag(mass_matrix(f2)), np.tile([2 * m, 2 * m, 3 * J], 4))
     assert np.count_nonzero(M - np.diag(np.diag(M))) == 0
 
 
@@ -167,7 +171,7 @@ def test_corner_lateral_stiffness_energy():
     q = rng.normal(size=(4, 3))
     U = sum(np.sum(k * (q[c, 1] + xi * q[c, 2]) ** 2) for c in range(4))
     assert q.ravel() @ Kc @ q.ravel() == pytest.approx(U)
-    with pytest.raises(GeometryError):
+    with pytest.raises(GeometryError, match="k_N_per_m.*>= 0"):
         corner_lateral_stiffness(xi, -k)
 
 

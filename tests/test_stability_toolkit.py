@@ -62,7 +62,7 @@ def test_steady_state_and_bad_velocity():
     for bad in (0.0, -1.0, np.nan):
         with pytest.raises(ValueError, match="v_v"):
             quasi_steady_state(osc, bad, np.zeros(3))
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="v_min_kmh = 0.0"):
         velocity_grid_kmh(150, 0.0)
 
 
