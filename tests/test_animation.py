@@ -8,44 +8,12 @@ from __future__ import annotations
 import json
 import math
 import re
-import sys
-import types
 
 import numpy as np
 import pytest
 
 from mtb_mbs import animation as anim
 
-
-# --------------------------------------------------------------------------- shim
-def _install_mesh_shim_if_missing():
-    """LOCAL SHIM (tests only): box meshes following the geometry.meshes contract, used only while
-    geometry.meshes is not yet in the tree (another developer writes it)."""
-    try:
-        from geometry import meshes as gm
-        if all(hasattr(gm, n) for n in ("magnet_mesh", "element_meshes", "beam_mesh", "rail_mesh")):
-            return
-    except ImportError:
-        pass
-    import trimesh
-    from geometry.layout import element_layout_arrays
-
-    def box(ext, centre):
-        return trimesh.creation.box(extents=ext, transform=trimesh.transformations.translation_matrix(centre))
-
-    shim = types.ModuleType("geometry.meshes")
-    shim.magnet_mesh = lambda frame: box([frame.magnet_length_m, 0.18, 0.15], [0, 0, 0.105])
-    shim.element_meshes = lambda frame, el: [
-        box([ln, 0.16, 0.03], [xi, 0, 0.015]) for xi, ln in zip(element_layout_arrays(frame, el).xi_m,
-                                                              element_layout_arrays(frame, el).length_m)]
-    shim.beam_mesh = lambda length_m, section: box([length_m, 0.1, 0.1], [length_m / 2, 0, 0])
-    shim.rail_mesh = lambda length_m: box([length_m, 0.07, 0.17], [0, 0, -0.085])
-    sys.modules["geometry.meshes"] = shim
-    import geometry
-    geometry.meshes = shim
-
-
-_install_mesh_shim_if_missing()
 
 F_OSC = 7.3          # Hz, synthetic vibration frequency
 PSI_AMP = np.array([2e-4, -1.5e-4, 1e-4, -2.5e-4])       # rad, yaw amplitudes per corner

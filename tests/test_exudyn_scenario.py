@@ -104,15 +104,17 @@ SECTION_KEYS = [(s, k) for s, rules in _RULES.items() for k in rules]
 def test_bad_value_names_file_and_key(data):
     section, key = data.draw(st.sampled_from(SECTION_KEYS))
     value = data.draw(_bad_value(_RULES[section][key]))
-    text = BASE.replace(f"[{section}]\n", f"[{section}]\n{key} = {_toml_value(value)}\n") \
-        if f"[{section}]" in BASE else BASE + f"\n[{section}]\n{key} = {_toml_value(value)}\n"
-    # a key that BASE already sets appears twice: a TOML error, which also names the file
+    # drop BASE's own line for this key (else the key appears twice: a TOML error that would
+    # pass without the validation of the value being exercised)
+    base = "".join(ln for ln in BASE.splitlines(keepends=True) if ln.split("=")[0].strip() != key)
+    text = base.replace(f"[{section}]\n", f"[{section}]\n{key} = {_toml_value(value)}\n") \
+        if f"[{section}]" in base else base + f"\n[{section}]\n{key} = {_toml_value(value)}\n"
     f = _write(text)
     with pytest.raises(ParameterError) as ei:
         load_scenario(f)
     msg = str(ei.value)
-    assert str(f) in msg
-    assert key in msg or "TOML" in msg
+    assert str(f) in msg and key in msg, msg
+    assert "malformed TOML" not in msg, msg
 
 
 @settings(max_examples=40, deadline=None)
