@@ -1,0 +1,122 @@
+"""Two-parameter continuation of Hopf points (thesis §3.5.3, MODEL §7).
+
+(1) Analytic: x' = y, y' = −x + c y with c(v, p) = p − (v − 1)²; Re λ = c/2,
+    so the Hopf curve is p = (v − 1)², fold (minimum of p) at p = 0, v = 1,
+    frequency 1/(2π) Hz on the curve.
+(2) Minimal model with the damping ratio ζ as second parameter: where the
+    curve crosses ζ = 0.2 % it must reproduce the one-parameter Hopf points
+    (velocity sweep + Brent), every point must satisfy Re λ_crit = 0 when
+    re-evaluated on a freshly built model, and the fold in ζ must separate
+    "two Hopf points" from "stable everywhere" (docs/model_reduced.md §4:
+    critical ζ dry 0.45 %, steep2 0.73 %, measured there by a sweep).
+"""
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from mtb_mbs.params import load_params, params_from_dict
+from mtb_mbs.reduced import make_model
+from mtb_mbs.stability.continuation import ContinuationOptions
+from mtb_mbs.stability.eigen import eigen_analysis
+from mtb_mbs.stability.hopf import KMH, find_hopf_points
+from mtb_mbs.stability.two_parameter import HopfCurveError, continue_hopf_curve
+
+ZETA = "damping.modal_damping_ratio"
+
+
+class Oscillator:
+    """Linear oscillator with velocity- and parameter-dependent damping."""
+
+    def __init__(self, p):
+        self.p = p
+
+    def rhs(self, t, x, v):
+        c = self.p - (v - 1.0) ** 2
+        return np.array([x[1], -x[0] + c * x[1]])
+
+    def steady_state(self, v, guess=None):
+        return np.zeros(2)
+
+
+def test_analytic_hopf_curve_and_fold():
+    opts = ContinuationOptions(ds=0.05, ds_max=0.2, p_min=-1.0, p_max=1.5)
+    c = continue_hopf_curve(Oscillator, None, 1.0, 2.0 / KMH, opts,
+                            v_max_kmh=2.3 / KMH, g_tol=1e-10)
+    assert len(c) > 10
+    # the curve passes through the fold to the other side (v < 1)
+    assert c.v_v.min() < 0.7 and c.v_v.max() > 2.0
+    assert np.max(np.abs(c.p - (c.v_v - 1.0) ** 2)) < 1e-6
+    np.testing.assert_allclose(c.freq_hz, 1 / (2 * np.pi), atol=1e-6)
+    f = c.minimum_parameter()
+    assert f is not None and f.kind == "min" and c.maximum_parameter() is None
+    assert abs(f.param) < 1e-4 and abs(f.v_v - 1.0) < 1e-2
+    # refined crossings of p = 0.25: v = 1 ± 0.5
+    np.testing.assert_allclose(c.velocities_at(0.25), [1.5, 0.5], atol=1e-6)
+    d = c.to_dict()
+    assert d["folds"][0]["kind"] == "min" and len(d["p"]) == len(c)
+
+
+def test_bad_input_is_a_clear_error():
+    with pytest.raises(HopfCurveError, match="v_guess_kmh"):
+        continue_hopf_curve(Oscillator, None, 1.0, -3.0)
+    with pytest.raises(HopfCurveError, match="direction"):
+        continue_hopf_curve(Oscillator, None, 1.0, 7.2, direction="up")
+    with pytest.raises(ValueError, match="no Hopf point"):
+        # no Hopf point at p = −0.5 (c < 0 for every v)
+        continue_hopf_curve(Oscillator, None, -0.5, 7.2,
+                            ContinuationOptions(p_min=-1.0, p_max=1.0))
+
+
+@lru_cache(None)
+def base(ch):
+    return load_params(overrides={"friction.characteristic": ch})
+
+
+def model(ch, zeta):
+    return make_model("minimal", params_from_dict({ZETA: zeta}, base=base(ch)))
+
+
+@lru_cache(None)
+def zeta_curve(ch, v_guess_kmh):
+    opts = ContinuationOptions(ds=0.05, ds_max=0.3, p_min=0.0015, p_max=0.05)
+    return continue_hopf_curve(lambda P: make_model("minimal", P), ZETA, 0.002, v_guess_kmh,
+                               opts, params=base(ch), v_max_kmh=60.0)
+
+
+CASES = [("dry", 21.0, 0.0045), ("steep2", 16.0, 0.0073)]
+
+
+@pytest.mark.parametrize("ch,v_guess,zeta_doc", CASES)
+def test_minimal_hopf_curve_in_damping_ratio(ch, v_guess, zeta_doc):
+    c = zeta_curve(ch, v_guess)
+    # crossings of ζ = 0.2 % equal the one-parameter Hopf points
+    ref = find_hopf_points(model(ch, 0.002), v_max_kmh=60.0, n=120)
+    got = np.array(c.velocities_at(0.002)) / KMH
+    assert len(ref) == 2 and got.size == 2
+    np.testing.assert_allclose(got, [h.v_kmh for h in ref], atol=0.05)
+    # every curve point is a Hopf point of a freshly built model
+    for p, v in zip(c.p, c.v_v):
+        e = eigen_analysis(model(ch, float(p)), float(v))
+        assert abs(e.crit_real) < 1e-6
+    # one fold: the critical damping ratio (a maximum of ζ on the curve)
+    f = c.maximum_parameter()
+    assert f is not None and len(c.folds) == 1
+    assert abs(f.param - zeta_doc) < 2e-4, (ch, f.param, zeta_doc)
+    v_lo, v_hi = sorted(got * KMH)
+    assert v_lo < f.v_v < v_hi and 27.5 < f.freq_hz < 28.5
+    # behaviour around the fold: just below it the state at v_fold is
+    # unstable, just above it no velocity of the window is
+    d = 3e-5
+    assert eigen_analysis(model(ch, f.param - d), f.v_v).crit_real > 0
+    m_above = model(ch, f.param + d)
+    vs = f.v_v + np.linspace(-0.5, 0.5, 11)
+    assert max(eigen_analysis(m_above, v).crit_real for v in vs) < 0
+
+
+def test_steeper_friction_needs_more_damping():
+    """steep2 (steeper falling characteristic) has the larger critical ζ and
+    its Hopf curve lies at lower velocities (docs/model_reduced.md §4)."""
+    dry, st2 = zeta_curve("dry", 21.0), zeta_curve("steep2", 16.0)
+    assert st2.maximum_parameter().param > dry.maximum_parameter().param
+    assert st2.maximum_parameter().v_v < dry.maximum_parameter().v_v
