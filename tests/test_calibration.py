@@ -18,8 +18,19 @@ def test_attraction_per_magnet_80kN_within_10_percent(d):
 
 def test_current_time_constant_between_02_and_06_s(d):
     assert 0.2 <= d["current_time_constant_s"] <= 0.6
-    # the slowest mode of the full circuit is the common one, equal to the quarter's
-    assert max(d["circuit_time_constants_s"]) == pytest.approx(d["current_time_constant_s"], rel=0.15)
+    # full circuit of four identical magnets (R_eff = N²/L), equal branches R_b, common lead R_w
+    # (MODEL §3): per magnet G φ̇ + R_eff φ = N i_b; the modes are
+    #   eddy exchange within a branch (i_b unchanged):        τ = G / R_eff            (×2)
+    #   common mode, both branches alike (= quarter circuit): τ = (G + N²/(R_b/2 + R_w)) / R_eff
+    #   branch-difference mode (no current in R_w):            τ = (G + N²/(R_b/2)) / R_eff
+    p = load_params()
+    R_b, R_b2 = p.supply.branch_resistances
+    assert R_b == R_b2   # the closed forms below need equal branches
+    N, G, R_w = p.magnet.turns, p.magnet.G_S, p.supply.R_w_ohm
+    R_eff = N**2 / d["inductance_per_magnet_H"]
+    expected = sorted([G / R_eff, G / R_eff, (G + N**2 / (R_b / 2 + R_w)) / R_eff, (G + N**2 / (R_b / 2)) / R_eff])
+    np.testing.assert_allclose(sorted(d["circuit_time_constants_s"]), expected, rtol=1e-9)
+    assert d["current_time_constant_s"] == pytest.approx(expected[2], rel=1e-12)
 
 
 def test_second_asymmetric_mode_at_28_Hz_with_corners_yawing(d):

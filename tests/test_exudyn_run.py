@@ -148,6 +148,9 @@ def test_run_exports_animation_when_available(tmp_path):
     sc_file = _short(tmp_path, "reference_braking", duration_s=0.1, initial_velocity_kmh=30.0)
     out = tmp_path / "anim"
     assert _cli(["run", str(sc_file), "-o", str(out), "--quiet", "--no-plots"]) == 0
-    has = importlib.util.find_spec("mtb_mbs.animation") is not None
-    assert (out / "animation.html").is_file() == has
+    assert importlib.util.find_spec("mtb_mbs.animation") is not None     # in the tree: must be exported
+    from mtb_mbs.animation import read_animation_html
+    meta = read_animation_html(out / "animation.html")["meta"]
+    # the animation covers the simulated 0.1 s (frames inside the run, in order)
+    assert meta["n_frames"] >= 2 and 0.0 <= meta["frame_time_first"] < meta["frame_time_last"] <= 0.1 + 1e-9
     assert (out / "timeseries.npz").is_file() and not (out / "velocity.png").exists()

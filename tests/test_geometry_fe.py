@@ -302,11 +302,14 @@ def test_element_layout(n_e):
 def test_nominal_positions_and_attachments():
     f = FrameLayout()
     P = corner_nominal_positions(f)
-    assert np.allclose(P, [[0.95, 0.75], [0.95, -0.75], [-0.95, -0.75], [-0.95, 0.75]])
+    X, Y = f.magnet_pitch_m / 2, f.gauge_m / 2        # corners 1 front-left, 2 front-right, 3, 4
+    assert np.allclose(P, [[X, Y], [X, -Y], [-X, -Y], [-X, Y]])
     tr, cb = track_rod_attachments(f), conn_beam_attachments(f)
     # track rods at the outer ends (xi = +a front, −a rear), connecting beams at the inner ends; eta inward
-    assert np.allclose(tr[:, 0], [0.35, 0.35, -0.35, -0.35]) and np.all(tr[:, 1] * P[:, 1] < 0)
-    assert np.allclose(cb[:, 0], [-0.30, -0.30, 0.30, 0.30]) and np.all(cb[:, 1] * P[:, 1] < 0)
+    a, c = f.track_rod_attach_xi_m, f.track_rod_attach_eta_m
+    b, e = f.conn_beam_attach_xi_m, f.conn_beam_attach_eta_m
+    assert np.allclose(tr[:, 0], [a, a, -a, -a]) and np.allclose(tr[:, 1], -c * np.sign(P[:, 1]))
+    assert np.allclose(cb[:, 0], [-b, -b, b, b]) and np.allclose(cb[:, 1], -e * np.sign(P[:, 1]))
     # track rods along y, connecting beams along x
     assert (P[0] + tr[0])[0] == pytest.approx((P[1] + tr[1])[0])
     assert (P[0] + cb[0])[1] == pytest.approx((P[3] + cb[3])[1])

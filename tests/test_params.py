@@ -138,6 +138,10 @@ def test_random_malformed_input_gives_only_parameter_errors(tables, data):
         keys = data.draw(st.lists(st.sampled_from(SECTIONS[sec]), min_size=1, max_size=3, unique=True))
         d[sec] = {k: data.draw(values) for k in keys}
     try:
-        params_from_dict(d, source="random.toml")
+        p = params_from_dict(d, source="random.toml")
     except ParameterError as exc:
         assert "random.toml" in str(exc)
+        return
+    # accepted input is a valid parameter set: it survives the dict/JSON round trip unchanged
+    assert isinstance(p, BrakeParams)
+    assert params_from_dict(json.loads(json.dumps(params_to_dict(p)))) == p

@@ -83,10 +83,12 @@ def test_frame_model_structure_and_vectorized_rhs():
 
 
 def test_frame_and_minimal_share_the_mode():
-    """Undamped, frictionless-limit check: the frame model's critical pair at
-    high speed is the tuned frame mode as in the minimal model."""
+    """High-speed limit (μ' ≈ 0, reference damping): the frame model's critical
+    pair is the tuned frame mode (geometry modal analysis), as in the minimal model."""
     ef = eigen_analysis(frame(), 150 * KMH)
     em = eigen_analysis(minimal(), 150 * KMH)
+    f_mode = frame_mode_data(minimal().params).f_hz
+    assert ef.crit_freq_hz == pytest.approx(f_mode, rel=0.01)
     assert ef.crit_freq_hz == pytest.approx(em.crit_freq_hz, rel=0.01)
 
 
