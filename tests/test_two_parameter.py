@@ -120,3 +120,32 @@ def test_steeper_friction_needs_more_damping():
     dry, st2 = zeta_curve("dry", 21.0), zeta_curve("steep2", 16.0)
     assert st2.maximum_parameter().param > dry.maximum_parameter().param
     assert st2.maximum_parameter().v_v < dry.maximum_parameter().v_v
+
+
+def exp_law_params(delta, base=load_params()):
+    return params_from_dict({"friction.characteristic": "custom",
+                             "friction.custom": {"law": "exponential", "mu_s": 0.2, "mu_k": 0.08,
+                                                 "delta_mu_s_per_m": delta}}, base=base)
+
+
+def test_minimal_hopf_curve_in_delta_mu_has_a_minimal_friction_gradient():
+    """Thesis §3.5.3 (Fig. 12): the Hopf curve H(δ_μ, v_v) has a fold δ_μ,H*
+    below which no Hopf point exists.  Minimal model, reference damping,
+    exponential law: checked against one-parameter sweeps on both sides."""
+    opts = ContinuationOptions(ds=0.05, ds_max=0.3, p_min=0.2, p_max=2.0)
+    m1 = make_model("minimal", exp_law_params(1.0))
+    h1 = find_hopf_points(m1, v_max_kmh=60.0, v_min_kmh=0.5, n=120)
+    assert len(h1) == 1
+    c = continue_hopf_curve(lambda P: make_model("minimal", P), exp_law_params, 1.0,
+                            h1[0].v_kmh, opts, v_min_kmh=0.01, v_max_kmh=60.0)
+    assert np.max(np.abs(c.crit_real)) < 1e-6
+    f = c.minimum_parameter()
+    assert f is not None and c.maximum_parameter() is None
+    assert 0.2 < f.param < 1.0
+    d = 0.01 * f.param
+    below = find_hopf_points(make_model("minimal", exp_law_params(f.param - d)),
+                             v_max_kmh=5.0, v_min_kmh=0.02, n=200)
+    above = find_hopf_points(make_model("minimal", exp_law_params(f.param + d)),
+                             v_max_kmh=5.0, v_min_kmh=0.02, n=200)
+    assert below == [] and len(above) == 2
+    assert above[1].v_v < f.v_v < above[0].v_v
