@@ -92,9 +92,14 @@ def test_run_writes_results_directory(tmp_path):
 
 def test_activation_builds_up_flux(tmp_path):
     """Voltage step at rest flux: flux and currents rise monotonically towards the steady state
-    (time constant of the circuit), the attraction follows φ²."""
+    with the circuit's time constant, the attraction follows φ².  Four identical magnets on equal
+    branches: the step excites only the common mode, so φ(t) = φ_ss (1 − e^{−(t−t_s)/τ}) with the
+    quarter-circuit τ = (G + N²/R_el)/R_eff at the run's geometry and velocity (MODEL §3)."""
+    from electromagnetics.circuit import quarter_time_constant
+    from mtb_mbs import model_core as mc
     sc = load_scenario(_short(tmp_path, "activation", duration_s=0.4))
-    r = run(sc, progress=False).rows
+    res = run(sc, progress=False)
+    r = res.rows
     t, phi, i = r["t"], r["phi"], r["i_branch"]
     on = t >= sc.manoeuvre.voltage_step_s
     assert np.all(phi[~on] == 0) and np.all(np.abs(i[~on]) < 1e-9)
@@ -102,6 +107,14 @@ def test_activation_builds_up_flux(tmp_path):
     assert phi[-1, 0] > 0.3 * phi.max() and i[-1].min() > 0
     Fz = r["F_N"].sum(axis=2) - load_params().preload_N
     assert np.corrcoef(Fz[on, 0], phi[on, 0] ** 2)[0, 1] > 0.999
+    core, v, u = res.model.core, sc.manoeuvre.v0_m_s, sc.params.supply.u_B_V
+    q_end = np.asarray(r["q"]).reshape(t.size, 4, 3)[-1]
+    phi_ss = mc.steady_flux(core, q_end, v, u)
+    R_eff = mc.evaluate(core, q_end, np.zeros((4, 3)), phi_ss, v, u).R_eff
+    tau = quarter_time_constant(R_eff[0], core.magnet, core.supply)
+    assert 0.2 <= tau <= 0.6                                    # MODEL §9 target
+    step = phi_ss[None, :] * (1 - np.exp(-(t[on, None] - sc.manoeuvre.voltage_step_s) / tau))
+    np.testing.assert_allclose(phi[on], step, atol=1e-4 * phi_ss.max())
 
 
 def test_diverged_run_names_time_and_state(tmp_path):

@@ -384,3 +384,12 @@ def test_shipped_studies_validate(name):
     st = S.load_study(ROOT / "studies" / f"{name}.toml")
     assert len(st.variants) >= 3
     assert st.varied_keys
+    # every variant is a distinct parameter set carrying its overrides (and nothing is silently dropped)
+    assert len({v.params_hash for v in st.variants}) == len(st.variants)
+    for v in st.variants:
+        assert set(v.overrides) <= set(st.varied_keys) | set(st.base_overrides)
+        for key, value in v.overrides.items():
+            obj = v.params
+            for part in key.split("."):
+                obj = getattr(obj, part)
+            assert obj == value, (v.name, key, obj, value)
