@@ -59,7 +59,8 @@ def test_jacobian_flux_rows_match_core(model):
 
 def test_predicted_growth_rate_and_frequency_match_simulation():
     """In the unstable window of the constant_velocity scenario (no lateral friction, steep2,
-    7 km/h) the critical eigenvalue predicts the simulated growth rate (±20 %) and frequency (±2 %)."""
+    7 km/h) the critical eigenvalue predicts the simulated growth rate (±5 %; measured 0.6 %) and
+    frequency (±0.2 %: zero crossings on the 1 ms output grid over ≈1.4 s; measured 3e-7)."""
     sc = load_scenario("constant_velocity")
     v = sc.manoeuvre.v0_m_s
     m = build_model(sc.params, Drive(v0_m_s=v, u_on_V=sc.params.supply.u_B_V))
@@ -84,25 +85,25 @@ def test_predicted_growth_rate_and_frequency_match_simulation():
         return 0.5 * (y[sel].max() - y[sel].min())
 
     rate = np.log(amp(T - 3 * period - 1e-3) / amp(0.05)) / (T - 3 * period - 1e-3 - 0.05)
-    assert rate == pytest.approx(lam.real, rel=0.2)
+    assert rate == pytest.approx(lam.real, rel=0.05)
     yc = y - y.mean()
     zc = np.nonzero((yc[:-1] < 0) & (yc[1:] >= 0))[0]
     f_sim = (len(zc) - 1) / (t[zc[-1]] - t[zc[0]])
-    assert f_sim == pytest.approx(lin.critical_frequency_hz, rel=0.02)
+    assert f_sim == pytest.approx(lin.critical_frequency_hz, rel=2e-3)
 
 
 def test_flux_states_in_the_full_jacobian():
     """The four flux states give four real eigenvalues of the full Jacobian (two slow circuit
     modes, two fast eddy-current exchange modes within the series branches) that Exudyn's ODE2
     eigenvalue analysis cannot see; they equal the eigenvalues of the flux block with the
-    mechanics frozen within 5 % (weak mechanical coupling at the quasi-steady state)."""
+    mechanics frozen within 1 % (weak mechanical coupling at the quasi-steady state; measured 0.13 %)."""
     m = build_model(load_params(), Drive(v0_m_s=20 / 3.6))
     lin = linearize(m, 20 / 3.6)
     ev = lin.eigenvalues
     real = np.sort(ev[np.abs(ev.imag) < 1e-6].real)
     flux_only = np.sort(np.linalg.eigvals(lin.A[24:, 24:]).real)
     assert real.size == 4
-    np.testing.assert_allclose(real, flux_only, rtol=0.05)
+    np.testing.assert_allclose(real, flux_only, rtol=0.01)
     assert np.all(real < 0)
     # slow modes: the circuit time constant 0.1-1 s (MODEL §9: 0.2-0.6 s)
     assert 0.1 < -1 / real.max() < 1.0
