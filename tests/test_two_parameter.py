@@ -149,3 +149,25 @@ def test_minimal_hopf_curve_in_delta_mu_has_a_minimal_friction_gradient():
                              v_max_kmh=5.0, v_min_kmh=0.02, n=200)
     assert below == [] and len(above) == 2
     assert above[1].v_v < f.v_v < above[0].v_v
+
+
+class RingOscillator(Oscillator):
+    """c(v, p) = 1/4 − (v − 2)² − p²: the Hopf curve is a circle of radius
+    1/2 about (v, p) = (2, 0), with a maximum and a minimum of p at v = 2."""
+
+    def rhs(self, t, x, v):
+        c = 0.25 - (v - 2.0) ** 2 - self.p ** 2
+        return np.array([x[1], -x[0] + c * x[1]])
+
+
+def test_closed_hopf_curve_has_both_folds():
+    opts = ContinuationOptions(ds=0.05, ds_max=0.2, p_min=-1.0, p_max=1.0, max_steps=400)
+    c = continue_hopf_curve(RingOscillator, None, 0.3, 2.4 / KMH, opts, g_tol=1e-10,
+                            p_scale=1.0)   # arclength in (v [m/s], p) units
+    assert "closed curve" in c.stop_reason
+    np.testing.assert_allclose(np.hypot(c.v_v - 2.0, c.p), 0.5, atol=1e-6)
+    assert c.arclength[-1] == pytest.approx(np.pi, rel=1e-2)   # circumference 2π·0.5
+    hi, lo = c.maximum_parameter(), c.minimum_parameter()
+    assert hi.param == pytest.approx(0.5, abs=1e-6) and hi.v_v == pytest.approx(2.0, abs=1e-2)
+    assert lo.param == pytest.approx(-0.5, abs=1e-6) and lo.v_v == pytest.approx(2.0, abs=1e-2)
+    assert len(c.folds) == 2

@@ -161,7 +161,7 @@ def continue_hopf_curve(model_factory: Callable, p_name_or_setter, p_start: floa
     and ``params=...``).  The start point is the Hopf point at p_start nearest
     to ``v_guess_kmh`` (Newton in v_v).  ``options``: ds/ds_min/ds_max (scaled
     arclength), p_min/p_max (parameter window), max_steps (per direction),
-    max_newton_iter, newton_tol (scaled step); velocities are kept in
+    max_newton_iter; velocities are kept in
     (v_min_kmh, v_max_kmh).  ``direction``: "both", "forward" (dp/ds > 0 at
     the start; dv/ds < 0 if the start is a fold) or "backward".  Corrector
     convergence: |g| < g_tol [1/s] at the iterate (the arclength condition is
@@ -184,7 +184,9 @@ def continue_hopf_curve(model_factory: Callable, p_name_or_setter, p_start: floa
             raise HopfCurveError(f"{k} = {v!r}: must be finite > 0")
     build, default_name = _model_builder(model_factory, p_name_or_setter, params)
     name = param_name or default_name
-    ps = float(p_scale) if p_scale else max(abs(p_start), 1e-6)
+    if p_scale is not None and not (np.isfinite(p_scale) and p_scale > 0):
+        raise HopfCurveError(f"p_scale = {p_scale!r}: must be finite > 0")
+    ps = float(p_scale) if p_scale else (abs(p_start) if p_start != 0 else 1.0)
     vs = float(v_scale_m_per_s)
     scale = np.array([vs, ps])
     v_lo, v_hi = v_min_kmh * KMH, v_max_kmh * KMH
@@ -276,11 +278,11 @@ def continue_hopf_curve(model_factory: Callable, p_name_or_setter, p_start: floa
             if not (o.p_min < p < o.p_max):
                 reason = "parameter bound"
                 break
+            if sign > 0 and len(pts) > 2 and _passes(cur.z, new.z, start.z):
+                reason = "closed curve"     # the step reaches the start point again
+                break
             pts.append(new)
             tau = tangent(new.grad, tau)
-            if len(pts) > 3 and np.linalg.norm(new.z - start.z) < 0.75 * ds and sign > 0:
-                reason = "closed curve"
-                break
             if it <= 3:
                 ds = min(1.5 * ds, o.ds_max)
         return pts, reason
@@ -303,12 +305,16 @@ def continue_hopf_curve(model_factory: Callable, p_name_or_setter, p_start: floa
         raise _Fail()
 
     fw, r_fw = run(+1.0) if direction in ("both", "forward") else ([start], "")
-    bw, r_bw = run(-1.0) if direction in ("both", "backward") else ([start], "")
+    closed = r_fw == "closed curve"
+    bw, r_bw = (run(-1.0) if direction in ("both", "backward") and not closed
+                else ([start], ""))
+    if closed:
+        fw = fw + [start]          # close the loop (fold detection on the last segment)
     pts = bw[::-1] + fw[1:]
     reason = "; ".join(f"{d}: {r}" for d, r in (("backward", r_bw), ("forward", r_fw)) if r)
     Z = np.array([q.z for q in pts])
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(Z, axis=0), axis=1))])
-    taus = np.array([tangent(q.grad, np.array([0.0, 0.0]) + 1.0) for q in pts])
+    taus = np.array([tangent(q.grad, np.ones(2)) for q in pts])
     # orient the tangents along the curve order (arclength increasing)
     for i in range(len(pts)):
         d = Z[min(i + 1, len(pts) - 1)] - Z[max(i - 1, 0)]
@@ -350,6 +356,17 @@ def continue_hopf_curve(model_factory: Callable, p_name_or_setter, p_start: floa
                      crit_real=np.array([q.g for q in pts]),
                      states=np.array([q.x0 for q in pts]), arclength=s, folds=folds,
                      stop_reason=reason, _solve_v=solve_v)
+
+
+def _passes(a, b, c) -> bool:
+    """Does the step a -> b reach c (projection within the step, offset
+    below a fifth of the step length)?"""
+    seg = b - a
+    L2 = float(seg @ seg)
+    if L2 == 0.0:
+        return False
+    t = float((c - a) @ seg) / L2
+    return 0.0 < t <= 1.0 and np.linalg.norm(a + t * seg - c) < 0.2 * np.sqrt(L2)
 
 
 class _Fail(Exception):
