@@ -800,7 +800,7 @@ def contact_sheet(results_dir, out_png=None, t0=None, t1=None, scale=None, n_fra
                   color_by="normal_force", screenshot: bool = False, dpi: int = 110,
                   amplify: str = "vibration") -> Path:
     """PNG for reports: top views of the amplified deformed frame at n_frames times in [t0, t1],
-    the operating deflection shape at the dominant frequency (F_brake if present, else the yaws),
+    the operating deflection shape at the dominant frequency of the corner yaws,
     the spectrum, and optionally a headless-Chromium screenshot of the 3D HTML.
     """
     from matplotlib.figure import Figure   # no pyplot: works headless, leaves the user's backend alone
@@ -827,8 +827,9 @@ def contact_sheet(results_dir, out_png=None, t0=None, t1=None, scale=None, n_fra
     mol = _outline(magnet)
     eols = [_outline(m) for m in elems]
 
-    # ODS
-    sig = res.F_brake[win] if res.F_brake is not None and np.ptp(res.F_brake[win]) > 0 else None
+    # ODS at the dominant frequency of the corner yaws: the vibration itself (the summed brake
+    # force is dominated by its slow trend and misses the antisymmetric frame modes)
+    sig = None
     ods = None
     try:
         f_d, Q = operating_deflection_shape(tw, qw, signal=sig)
