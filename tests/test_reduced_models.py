@@ -65,6 +65,27 @@ def test_energy_per_period_matches_growth_rate():
         assert es.terms["structural_damping"] < 0
 
 
+def test_falling_friction_energy_is_the_analytic_negative_damping():
+    """Falling-friction share of ΔE_P (thesis §3.5.1) in closed form: the rail slides at v,
+    the contact at u̇_x = −l_y α̇, so to first order ΔF_x = −F_N0 g'(v) u̇_x with
+    g(v) = μ(v) v/√(v² + ε²) (regularized Coulomb, MODEL §4); over one period of
+    α = α̂ cos ωt:  ΔE = −π ω α̂² Σ_e F_N0,e g'(v) l_y,e²  (> 0 where μ falls)."""
+    m = minimal(**{"damping.modal_damping_ratio": 0.002})
+    law, eps = m.core.law, m.core.eps_v_m_per_s
+    l_y = m.lever_arms()[:, 1]
+    for v_kmh in (40.0, 12.0, 3.0, 0.5):
+        v = v_kmh * KMH
+        e = eigen_analysis(m, v)
+        omega = e.eigvals[e.crit].imag
+        es = energy_linear_mode(m, v, e, amplitude=1e-3)
+        F_N0 = m.evaluate(m.steady_state(v)[:, None], v).F_N[0]
+        r = np.hypot(v, eps)
+        g1 = law.dmu_dv(v) * v / r + law.mu(v) * eps**2 / r**3
+        expected = -np.pi * omega * 1e-6 * np.sum(F_N0 * g1 * l_y**2)
+        assert expected > 0                                  # dry law falls at these speeds
+        assert es.terms["falling_friction"] == pytest.approx(expected, rel=1e-6)
+
+
 def test_frame_model_structure_and_vectorized_rhs():
     m = frame()
     np.testing.assert_allclose(m.K, m.K.T, rtol=1e-12)
