@@ -24,6 +24,8 @@ from mtb_mbs.stability.continuation import (ContinuationError, ContinuationOptio
                                             ContinuationProblem, continue_cycles,
                                             continue_equilibria)
 from mtb_mbs.stability.poincare import PoincareError, PoincareResult, classify, poincare_section
+from mtb_mbs.stability.two_parameter import (HopfCurve, HopfCurveError, HopfFold,
+                                             continue_hopf_curve)
 
 __all__ = [
     "ParametricSystem", "SteadyStateError", "quasi_steady_state", "steady_branch",
@@ -36,4 +38,5 @@ __all__ = [
     "Branch", "SpecialPoint", "ContinuationError", "ContinuationOptions", "ContinuationProblem",
     "continue_equilibria", "continue_cycles",
     "PoincareError", "PoincareResult", "classify", "poincare_section",
+    "HopfCurve", "HopfCurveError", "HopfFold", "continue_hopf_curve",
 ]
