@@ -62,7 +62,10 @@ def test_energy_per_period_matches_growth_rate():
         es = energy_linear_mode(m, v_kmh * KMH, e, amplitude=1e-3)
         E = 0.5 * m.I_P * lam.imag ** 2 * 1e-6
         assert es.total / (2 * es.period_s * E) == pytest.approx(lam.real, rel=1e-3, abs=1e-4)
-        assert es.terms["structural_damping"] < 0
+        # modal damper d_T = 2 ζ I_P ω_f (tuned to the frame mode): ΔE = −d_T π ω α̂²
+        w_f = 2 * np.pi * frame_mode_data(m.params).f_hz
+        d_T = 2 * m.params.damping.modal_damping_ratio * m.I_P * w_f
+        assert es.terms["structural_damping"] == pytest.approx(-d_T * np.pi * lam.imag * 1e-6, rel=1e-6)
 
 
 def test_falling_friction_energy_is_the_analytic_negative_damping():
