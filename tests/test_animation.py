@@ -170,7 +170,7 @@ def test_repeated_times_and_divergence_are_handled(tmp_path):
     with pytest.warns(UserWarning, match="non-finite"):
         res = anim.load_results(r)
     assert np.all(np.diff(res.t) > 0) and res.t[-1] == pytest.approx(0.798)
-    with pytest.warns(UserWarning):
+    with pytest.warns(UserWarning, match="non-finite"):
         data = anim.build_animation(r, fps=30)
     assert data.n_frames == round(0.798 * 30) and np.all(np.isfinite(data.poses))
 
