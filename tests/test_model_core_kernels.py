@@ -157,3 +157,25 @@ def test_friction_off_and_x_only():
 def test_bad_state_shape_is_a_clear_error():
     with pytest.raises(ValueError, match="q: shape"):
         mc.evaluate(_core(), np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3), 1.0, 1.0)
+
+
+@pytest.mark.parametrize("kinematics", ["exact", "linear"])
+def test_magnetic_lateral_stiffness_is_minus_force_gradient(kinematics):
+    """K_mag (frame mode with magnets attracted: derived values, Exudyn damping tuning) is −∂Q/∂q of the
+    frictionless magnetic forces at the centred position, flux frozen (MODEL §3: ∂s/∂Δy = 0
+    there, so a flux change does not enter to first order): central differences of evaluate."""
+    core = mc.core_from_params(load_params(), kinematics=kinematics, friction_on=False)
+    zero = np.zeros((4, 3))
+    phi = mc.steady_flux(core, zero, 0.0, 110.0)
+    K = mc.magnetic_lateral_stiffness(core, phi, 0.0)
+    J = np.zeros((12, 12))
+    for j in range(12):
+        h = 1e-6 if j % 3 != 2 else 1e-6 / 0.5
+        qp, qm = zero.reshape(12).copy(), zero.reshape(12).copy()
+        qp[j] += h
+        qm[j] -= h
+        Qp = mc.evaluate(core, qp.reshape(4, 3), zero, phi, 0.0, 110.0).Q.reshape(12)
+        Qm = mc.evaluate(core, qm.reshape(4, 3), zero, phi, 0.0, 110.0).Q.reshape(12)
+        J[:, j] = -(Qp - Qm) / (2 * h)
+    np.testing.assert_allclose(K, J, rtol=1e-5, atol=1e-6 * np.abs(K).max())
+    assert np.all(np.linalg.eigvalsh(K) >= -1e-9 * np.abs(K).max())     # self-centring: PSD
