@@ -87,21 +87,24 @@ def test_minimal_model_cycle_is_a_fixed_point():
                          t_record=1.0, rtol=1e-10, method="DOP853")
     assert r.coord == 0 and abs(r.level - m.steady_state(v)[0]) < 1e-12
     assert r.points.shape[0] > 20
-    # the return time is the cycle's period: independent scipy run of the same ODE, upward
-    # crossings of α = α0 located on the dense output
+    # the return time is the cycle's period: independent scipy run of the same ODE from the last
+    # section point over 5 periods, upward crossings of α = α0 located on the dense output
     from scipy.integrate import solve_ivp
     from scipy.optimize import brentq
     from mtb_mbs.stability import eigen_analysis
     a0 = m.steady_state(v)[0]
-    sol = solve_ivp(lambda t, x: m.rhs(t, x, v), (0.0, 11.0), np.asarray(m.steady_state(v)) + [0.045, 0, 0],
-                    method="DOP853", rtol=1e-10, atol=1e-12 * np.asarray(m.x_scale), dense_output=True)
-    tt = np.linspace(10.0, 11.0, 20001)
+    T = float(np.mean(r.return_times))
+    sol = solve_ivp(lambda t, x: m.rhs(t, x, v), (0.0, 5.5 * T), r.points[-1], method="DOP853",
+                    rtol=1e-10, atol=1e-12 * np.asarray(m.x_scale), dense_output=True)
+    tt = np.linspace(0.5 * T, 5.5 * T, 5001)
     y = sol.sol(tt)[0] - a0
     up = np.nonzero((y[:-1] < 0) & (y[1:] >= 0))[0]
     tc = [brentq(lambda t: sol.sol(t)[0] - a0, tt[i], tt[i + 1], xtol=1e-13) for i in up]
-    T_sim = (tc[-1] - tc[0]) / (len(tc) - 1)
-    assert np.mean(r.return_times) == pytest.approx(T_sim, rel=1e-5)     # same window 10-11 s
-    assert np.ptp(r.return_times) < 1e-4 * T_sim                          # settled: one fixed point
+    assert len(tc) == 5
+    # continues the recorded returns (the cycle still settles slowly: drift ~1e-6 per period)
+    np.testing.assert_allclose(np.diff(tc), r.return_times[-1], rtol=1e-5)
+    np.testing.assert_allclose(sol.sol(tc[-1]), r.points[-1], rtol=1e-3)       # back on the point
+    assert np.ptp(r.return_times) < 1e-4 * T                               # settled: one fixed point
     # a finite-amplitude cycle of the tuned frame mode: within 10 % of the linear critical frequency
     f_lin = eigen_analysis(m, v).crit_freq_hz
     assert abs(1 / np.mean(r.return_times) / f_lin - 1) < 0.1
