@@ -162,10 +162,11 @@ def test_anti_phase_damps_and_rejects_bad_gain():
         check_control("pid", 1.0)
     cl = ClosedLoop(toy, 10.0, "anti-phase", 3.0 * k_needed)
     sim = simulate(cl, 10.0, 2.0, perturbation=1.0, method="RK45")
-    # net damping g k/ω - 2 s = 4 s: envelope decays like exp(-2 s t) = exp(-4) over 2 s
+    # net damping g k/ω - 2 s = 4 s: envelope decays like exp(-2 s t); the last 200 samples start
+    # at t_tail, their peak is the envelope there (within 25 %: flux lag and phase of the start)
     tail = np.abs(sim.X[-200:, 0] - cl.lin.x0[0]).max()
-    assert tail < 0.05 * abs(sim.X[0, 0] - cl.lin.x0[0])
-    assert tail > 0.002 * abs(sim.X[0, 0] - cl.lin.x0[0])
+    envelope = np.exp(-2 * toy.s * sim.t[-200]) * abs(sim.X[0, 0] - cl.lin.x0[0])
+    assert tail == pytest.approx(envelope, rel=0.25)
 
 
 def test_periodic_orbit_floquet_multipliers_analytic():
