@@ -314,6 +314,27 @@ def test_missing_params_json_uses_defaults(tmp_path):
     with pytest.warns(UserWarning, match="params.json"):
         out = anim.export_animation(r, fps=10)
     assert out == r / "animation.html" and out.stat().st_size > 0
+    from mtb_mbs.params import load_params
+    with pytest.warns(UserWarning, match="params.json"):
+        assert anim.load_results(r).frame == load_params().frame     # the reference layout
+
+
+def test_params_json_layout_is_used(tmp_path):
+    """A results directory of a variant (wider gauge) is drawn with that variant's corner positions."""
+    from geometry.layout import corner_nominal_positions
+    from mtb_mbs.params import load_params, params_to_dict
+    r = _write_results(tmp_path / "wide", T=0.5)
+    p = load_params(overrides={"frame.gauge_m": 1.6})
+    (r / "params.json").write_text(json.dumps(params_to_dict(p)))
+    res = anim.load_results(r)
+    assert res.frame.gauge_m == 1.6
+    data = anim.build_animation(r, fps=10, scale=1.0, amplify="displacement")
+    with np.load(r / "timeseries.npz") as z:
+        t, q = z["t"], z["q"]
+    j = 3
+    i = int(np.argmin(np.abs(t - data.frame_times[j])))
+    assert abs(t[i] - data.frame_times[j]) < 1e-9
+    np.testing.assert_allclose(data.poses[j, :, :2], corner_nominal_positions(p.frame) + q[i, :, :2], atol=1e-9)
 
 
 # --------------------------------------------------------------------------- CLI
