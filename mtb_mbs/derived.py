@@ -69,7 +69,15 @@ def frame_matrices(p: BrakeParams) -> FrameMatrices:
 
 
 def derived(p: BrakeParams) -> dict:
-    """The `derived` block of `mtb-mbs params` (SI and engineering units named)."""
+    """The `derived` block of `mtb-mbs params` (SI and engineering units named).
+
+    current_time_constant_s is the common mode of the circuit (all magnets
+    alike, the supply current's step response, = the quarter circuit's);
+    circuit_time_constants_s lists all four modes of the full circuit: two
+    differential modes within a branch (G/R_eff, eddy-limited), the common
+    mode, and the branch-difference mode (no current in the shared wiring,
+    (G + N²/(R_b/2))/R_eff), which is the slowest.
+    """
     core, phi, ev = reference_state(p)
     _, phi100, ev100 = reference_state(p, 100 * KMH)
     modes = attracted_modes(p)
