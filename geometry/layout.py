@@ -102,7 +102,8 @@ class ElementLayout:
 
     The two endpieces have length `endpiece_length_m`; the n_e − 2 intermediate
     elements share the rest of the magnet length (minus the n_e − 1 gaps
-    `gap_m`) equally. Effective pole area A_e = pole_width_m · length_e.
+    `gap_m`) equally; with n_e = 2 the two endpieces must cover the magnet
+    (endpiece_length_m = (L − gap_m)/2). Effective pole area A_e = pole_width_m · length_e.
     """
 
     n_e: int = 5
@@ -227,10 +228,12 @@ def element_lengths(frame: FrameLayout, elements: ElementLayout) -> np.ndarray:
     L = float(frame.magnet_length_m)
     rest = L - 2.0 * elements.endpiece_length_m - (n - 1) * elements.gap_m
     if n == 2:
-        if rest < -1e-12:
+        # two endpieces only: they must cover the magnet, else pole area would vanish silently
+        full = 0.5 * (L - elements.gap_m)
+        if abs(rest) > 1e-6 * L:
             raise GeometryError(
-                f"elements.endpiece_length_m = {elements.endpiece_length_m!r}: 2 endpieces + gap must fit in "
-                f"frame.magnet_length_m = {L:g} (need 2·endpiece + gap <= {L:g})")
+                f"elements.endpiece_length_m = {elements.endpiece_length_m!r}: with elements.n_e = 2 the two "
+                f"endpieces must cover the magnet: set endpiece_length_m = (magnet_length_m − gap_m)/2 = {full:g}")
         return np.full(2, float(elements.endpiece_length_m))
     if rest <= 1e-9 * L:
         raise GeometryError(

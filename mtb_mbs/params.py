@@ -101,6 +101,12 @@ class BrakeParams:
     preload_N_per_magnet: float | None = None  # None: the magnet's weight m·g
 
     def __post_init__(self):
+        from geometry.layout import element_lengths
+
+        try:  # the elements must fit the magnet (a cross-section check of two tables)
+            element_lengths(self.frame, self.elements)
+        except GeometryError as exc:
+            raise ParameterError(str(exc)) from None
         pre = self.preload_N_per_magnet
         if pre is not None and not (isinstance(pre, (int, float)) and 0.0 <= pre < 1e6 and not isinstance(pre, bool)):
             raise ParameterError(f"preload_N_per_magnet = {pre!r}: must be in [0, 1e6) N")

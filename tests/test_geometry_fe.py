@@ -281,16 +281,17 @@ def test_layout_validation_messages():
 @pytest.mark.parametrize("n_e", [2, 3, 5, 9])
 def test_element_layout(n_e):
     f = FrameLayout()
-    el = ElementLayout(n_e=n_e, endpiece_length_m=0.1, gap_m=0.01)
+    l_end = 0.1 if n_e > 2 else 0.5 * (f.magnet_length_m - 0.01)  # two endpieces cover the magnet
+    el = ElementLayout(n_e=n_e, endpiece_length_m=l_end, gap_m=0.01)
     ea = element_layout_arrays(f, el)
     L = f.magnet_length_m
     assert ea.xi_m.shape == ea.length_m.shape == ea.area_m2.shape == ea.eta_m.shape == (n_e,)
     assert np.all(np.diff(ea.xi_m) < 0)                       # front first
     assert np.allclose(ea.xi_m, -ea.xi_m[::-1])               # symmetric magnet
     assert ea.xi_m[0] + 0.5 * ea.length_m[0] == pytest.approx(L / 2)
-    assert ea.length_m[0] == ea.length_m[-1] == pytest.approx(0.1)
+    assert ea.length_m[0] == ea.length_m[-1] == pytest.approx(l_end)
+    assert ea.length_m.sum() + (n_e - 1) * 0.01 == pytest.approx(L)
     if n_e > 2:
-        assert ea.length_m.sum() + (n_e - 1) * 0.01 == pytest.approx(L)
         assert np.allclose(ea.length_m[1:-1], ea.length_m[1])
         # consecutive elements separated by exactly one gap
         edges = np.column_stack([ea.xi_m + ea.length_m / 2, ea.xi_m - ea.length_m / 2])
@@ -313,3 +314,15 @@ def test_nominal_positions_and_attachments():
     # track rods along y, connecting beams along x
     assert (P[0] + tr[0])[0] == pytest.approx((P[1] + tr[1])[0])
     assert (P[0] + cb[0])[1] == pytest.approx((P[3] + cb[3])[1])
+
+
+def test_two_elements_must_cover_the_magnet():
+    """n_e = 2 with the reference endpieces would drop 70 % of the pole area: a clear error, no silent loss."""
+    from geometry.layout import ElementLayout, FrameLayout, GeometryError, element_layout_arrays
+
+    frame = FrameLayout()
+    with pytest.raises(GeometryError, match="endpiece_length_m"):
+        element_layout_arrays(frame, ElementLayout(n_e=2))
+    el = ElementLayout(n_e=2, endpiece_length_m=0.5 * (frame.magnet_length_m - 0.01), gap_m=0.01)
+    arr = element_layout_arrays(frame, el)
+    assert arr.length_m.sum() + el.gap_m == pytest.approx(frame.magnet_length_m)

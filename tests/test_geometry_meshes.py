@@ -33,7 +33,8 @@ def test_magnet_mesh_bounds():
 
 @pytest.mark.parametrize("n_e", [2, 5, 7])
 def test_element_meshes_follow_layout(n_e):
-    el = ElementLayout(n_e=n_e, endpiece_length_m=0.12)
+    l_end = 0.12 if n_e > 2 else 0.5 * (F0.magnet_length_m - ElementLayout().gap_m)  # n_e = 2 covers the magnet
+    el = ElementLayout(n_e=n_e, endpiece_length_m=l_end)
     ms = element_meshes(F0, el)
     ea = element_layout_arrays(F0, el)
     assert len(ms) == n_e

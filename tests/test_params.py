@@ -145,3 +145,12 @@ def test_random_malformed_input_gives_only_parameter_errors(tables, data):
     # accepted input is a valid parameter set: it survives the dict/JSON round trip unchanged
     assert isinstance(p, BrakeParams)
     assert params_from_dict(json.loads(json.dumps(params_to_dict(p)))) == p
+
+
+def test_two_elements_with_reference_endpieces_name_file_and_key(tmp_path):
+    f = write(tmp_path, "[elements]\nn_e = 2\n")
+    with pytest.raises(ParameterError) as err:
+        load_params(f)
+    assert str(f) in str(err.value) and "endpiece_length_m" in str(err.value)
+    ok = write(tmp_path, "[elements]\nn_e = 2\nendpiece_length_m = 0.495\n", name="ok.toml")
+    assert load_params(ok).elements.n_e == 2
