@@ -185,3 +185,22 @@ def test_energy_of_simulated_cycles_matches_linear_mode():
         assert c.total > 0
         for k in ("falling_friction", "em_coupling", "structural_damping"):
             assert c.terms[k] == pytest.approx(lin.terms[k] * s2, rel=0.01)
+
+
+def test_frame_and_corner_models_follow_the_friction_lateral_parameter():
+    """friction.lateral = false in the parameter set (e.g. scenario critical_braking) is honoured
+    without an extra model option, and gives the same model as the explicit option."""
+    import numpy as np
+
+    from mtb_mbs.params import load_params
+    from mtb_mbs.reduced import make_model
+
+    p = load_params(overrides={"friction.lateral": False})
+    for name in ("frame", "corner"):
+        m_par = make_model(name, p)
+        m_opt = make_model(name, load_params(), lateral_friction=False)
+        assert m_par.core.lateral_friction is False
+        assert make_model(name, load_params()).core.lateral_friction is True
+        x = m_opt.steady_state(10 / 3.6)
+        x = x + 1e-4 * np.arange(1, x.size + 1) / x.size
+        np.testing.assert_allclose(m_par.rhs(0.0, x, 10 / 3.6), m_opt.rhs(0.0, x, 10 / 3.6), rtol=1e-12, atol=1e-12)

@@ -40,7 +40,7 @@ class BrakeFrameModel(SteadyStateCache):
                         [f"betadot{k}_rad_s" for k in range(1, 5)] +
                         [f"phi{k}_Wb" for k in range(1, 5)])
 
-    def __init__(self, params=None, *, lateral_friction: bool = True,
+    def __init__(self, params=None, *, lateral_friction: bool | None = None,
                  structural_damping: bool = True, motional_eddy: bool = False,
                  contact_xi_m: float | None = None, mode=None):
         p = resolve_params(params)
@@ -49,6 +49,7 @@ class BrakeFrameModel(SteadyStateCache):
         piv = self.mode.pivots
         cs = one_contact(p, float(np.mean(piv[:, 0])), motional_eddy=motional_eddy,
                          contact_xi_m=contact_xi_m)
+        # lateral_friction None: the parameter set decides (friction.lateral)
         self.core = mc.core_from_params(p, kinematics="linear", circuit="full",
                                         lateral_friction=lateral_friction, contacts=cs)
         # the same core evaluated row-wise for many states at once (forces only)

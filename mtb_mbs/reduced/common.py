@@ -241,7 +241,7 @@ class QuarterModel(SteadyStateCache):
     state_names = ("alpha_rad", "alphadot_rad_s", "phi_Wb")
 
     def __init__(self, params: BrakeParams, contacts: mc.ContactSet, *,
-                 lateral_friction: bool, corner: int = 0, structural_damping: bool = True,
+                 lateral_friction: bool | None, corner: int = 0, structural_damping: bool = True,
                  name: str = "quarter", mode: FrameModeData | None = None):
         self.params = params
         self.name = name

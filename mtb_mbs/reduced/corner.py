@@ -21,7 +21,7 @@ class CornerModel(QuarterModel):
     branch_names = ("front endpiece", "intermediate", "rear endpiece")
 
     def __init__(self, params=None, *, corner: int = 0, structural_damping: bool = True,
-                 lateral_friction: bool = True, mode=None):
+                 lateral_friction: bool | None = None, mode=None):
         p = resolve_params(params)
         super().__init__(p, corner_contacts(p), lateral_friction=lateral_friction,
                          corner=corner, structural_damping=structural_damping,
