@@ -36,6 +36,7 @@ from electromagnetics.mec import (
 from electromagnetics.params import AirGap, MagnetCircuit, SupplyCircuit
 from electromagnetics.steady import steady_state_full, steady_state_quarter
 from geometry.layout import element_layout_arrays
+from geometry.modal import corner_lateral_stiffness
 
 from .friction import mu_k, regularized_force_k
 from .params import BrakeParams
@@ -476,8 +477,6 @@ def magnetic_lateral_stiffness(core: CoreModel, phi, v_v: float = 0.0):
     ev = evaluate(core, q0, q0, phi, v_v, 0.0)
     k = ev.F_z * air_gap_dyy(ev.dy, core.air_gap)
     K = np.zeros((3 * m, 3 * m))
-    xi = core.contacts.xi_m
-    for j in range(m):
-        g = np.stack([np.zeros_like(xi), np.ones_like(xi), xi])  # (3, n_c)
-        K[3 * j:3 * j + 3, 3 * j:3 * j + 3] = (g * k[j]) @ g.T
+    for j in range(m):  # the point-spring assembly of geometry, per corner (fluxes may differ)
+        K[3 * j:3 * j + 3, 3 * j:3 * j + 3] = corner_lateral_stiffness(core.contacts.xi_m, k[j])[:3, :3]
     return K
