@@ -38,7 +38,7 @@ from electromagnetics.steady import steady_state_full, steady_state_quarter
 from geometry.layout import element_layout_arrays
 from geometry.modal import corner_lateral_stiffness
 
-from .friction import mu_k, regularized_force_k
+from .friction import friction_force, friction_force_x, mu_k, regularized_force_k
 from .params import BrakeParams
 
 KINEMATICS = ("exact", "linear")
@@ -349,6 +349,20 @@ class _Pack:
                                -1 if kind is None else int(kind)], dtype=np.int64)
         self.law = core.law if (fric and kind is None) else None  # μ evaluated in Python
         self.m = 4 if core.circuit == "full" else -1
+
+
+def contact_friction(core: CoreModel, v_r, F_N):
+    """Friction forces (…, 2) of the core's contact model at given sliding velocities and
+    normal forces: in-plane (lateral_friction), x only (minimal model) or off; the same
+    selection as the evaluate kernels, for analyses at frozen normal force (energy split)."""
+    v_r = np.asarray(v_r, dtype=float)
+    if not core.friction_on:
+        return np.zeros_like(v_r)
+    if core.lateral_friction:
+        return friction_force(v_r, F_N, core.law, core.eps_v_m_per_s)
+    F = np.zeros_like(v_r)
+    F[..., 0] = friction_force_x(v_r[..., 0], F_N, core.law, core.eps_v_m_per_s)
+    return F
 
 
 def _pack(core: CoreModel) -> _Pack:

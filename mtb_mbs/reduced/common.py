@@ -30,7 +30,6 @@ from geometry.frame_fe import pivot_transform
 from geometry.modal import mode_pivots
 
 from mtb_mbs import model_core as mc
-from mtb_mbs.friction import friction_force, friction_force_x
 from mtb_mbs.params import BrakeParams, ParameterError, load_params
 from mtb_mbs.stability.steady import VelocityError, quasi_steady_state
 
@@ -165,13 +164,7 @@ def resolve_params(params) -> BrakeParams:
 
 def friction_at(core: mc.CoreModel, v_r, F_N):
     """F_R(v_r, F_N) with the core's law (x-only when lateral friction is off)."""
-    if not core.friction_on:
-        return np.zeros_like(v_r)
-    if core.lateral_friction:
-        return friction_force(v_r, F_N, core.law, core.eps_v_m_per_s)
-    F = np.zeros_like(v_r)
-    F[..., 0] = friction_force_x(v_r[..., 0], F_N, core.law, core.eps_v_m_per_s)
-    return F
+    return mc.contact_friction(core, v_r, F_N)
 
 
 def slip_speed(core: mc.CoreModel, ev: mc.CoreEval):
