@@ -85,7 +85,8 @@ def analyse(model_name: str, params, *, control: str = "none", gain: float | Non
     from mtb_mbs.stability.control import (ControlError, check_control, closed_loop_jacobian,
                                            closed_loop_sweep, feedback_gain, linearize,
                                            minimal_gain)
-    from mtb_mbs.stability.eigen import eigen_of_jacobian, system_jacobian
+    from mtb_mbs.stability.eigen import eigen_of_jacobian
+    from mtb_mbs.stability.jacobian import system_jacobian
 
     check_control(control, gain if control == "anti-phase" else (None if gain is None else gain))
     model = make_model(model_name, params, **(model_options or {}))

@@ -35,7 +35,8 @@ from mtb_mbs import model_core as mc
 from mtb_mbs.exudyn_reduced import ExudynReduced, config_corners, config_from_reduced
 from mtb_mbs.params import load_params
 from mtb_mbs.reduced import make_model
-from mtb_mbs.stability.eigen import eigen_analysis, eigen_of_jacobian, system_jacobian
+from mtb_mbs.stability.eigen import eigen_analysis, eigen_of_jacobian
+from mtb_mbs.stability.jacobian import system_jacobian
 from mtb_mbs.stability.hopf import find_hopf_points, velocity_grid_kmh, velocity_sweep
 
 KMH = 1.0 / 3.6

@@ -10,8 +10,8 @@ Velocities are in m/s inside; ``_kmh`` only at the user interface.
 """
 from mtb_mbs.stability.steady import (ParametricSystem, SteadyStateError,
                                       quasi_steady_state, steady_branch)
-from mtb_mbs.stability.eigen import (jacobian_fd, eigen_analysis, EigenResult,
-                                     critical_pair)
+from mtb_mbs.stability.jacobian import jacobian_fd, system_jacobian
+from mtb_mbs.stability.eigen import eigen_analysis, EigenResult, critical_pair
 from mtb_mbs.stability.hopf import (HopfPoint, SweepResult, velocity_sweep,
                                     find_hopf_points, velocity_grid_kmh)
 from mtb_mbs.stability.energy import (EnergySplit, energy_linear_mode,
@@ -29,7 +29,7 @@ from mtb_mbs.stability.two_parameter import (HopfCurve, HopfCurveError, HopfFold
 
 __all__ = [
     "ParametricSystem", "SteadyStateError", "quasi_steady_state", "steady_branch",
-    "jacobian_fd", "eigen_analysis", "EigenResult", "critical_pair",
+    "jacobian_fd", "system_jacobian", "eigen_analysis", "EigenResult", "critical_pair",
     "HopfPoint", "SweepResult", "velocity_sweep", "find_hopf_points",
     "velocity_grid_kmh",
     "EnergySplit", "energy_linear_mode", "energy_per_cycle", "energy_sweep",

@@ -23,7 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mtb_mbs.stability.eigen import eigen_of_jacobian, system_jacobian
+from mtb_mbs.stability.eigen import eigen_of_jacobian
+from mtb_mbs.stability.jacobian import system_jacobian
 from mtb_mbs.stability.hopf import KMH, SweepResult, velocity_grid_kmh, velocity_sweep
 from mtb_mbs.stability.steady import steady_state
 

@@ -11,35 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mtb_mbs.stability.jacobian import system_jacobian
+from mtb_mbs.stability.steady import steady_state
+
 #: imaginary parts below this (rad/s) count as real eigenvalues
 OSC_TOL_RAD_S = 1e-6
-
-
-def jacobian_fd(f, x0, *args, t: float = 0.0, scale=None, rel_step: float = 1e-6,
-                vectorized: bool = False) -> np.ndarray:
-    """Central-difference Jacobian ∂f/∂x of ``f(t, x, *args)`` at ``x0``.
-
-    Step h_j = rel_step · max(|x0_j|, scale_j).  With ``vectorized=True`` the
-    callable must accept x of shape (n, m) (one state per column) and the 2n
-    perturbed states are evaluated in one call.
-    """
-    x0 = np.asarray(x0, dtype=float)
-    n = x0.size
-    s = np.ones(n) if scale is None else np.asarray(scale, dtype=float)
-    h = rel_step * np.maximum(np.abs(x0), s)
-    if vectorized:
-        X = np.repeat(x0[:, None], 2 * n, axis=1)
-        idx = np.arange(n)
-        X[idx, idx] += h
-        X[idx, n + idx] -= h
-        F = np.asarray(f(t, X, *args), dtype=float)
-        return (F[:, :n] - F[:, n:]) / (2.0 * h)[None, :]
-    J = np.empty((n, n))
-    for j in range(n):
-        xp = x0.copy(); xp[j] += h[j]
-        xm = x0.copy(); xm[j] -= h[j]
-        J[:, j] = (np.asarray(f(t, xp, *args)) - np.asarray(f(t, xm, *args))) / (2 * h[j])
-    return J
 
 
 def critical_pair(eigvals) -> int | None:
@@ -93,20 +69,8 @@ def eigen_of_jacobian(J, v_v=np.nan, x0=None) -> EigenResult:
                        crit=critical_pair(w))
 
 
-def system_jacobian(system, x0, v_v, u_B=None) -> np.ndarray:
-    """The system's analytic Jacobian if it offers one, else central
-    differences of its rhs."""
-    own = getattr(system, "jacobian", None)
-    if own is not None:
-        return np.asarray(own(x0, v_v))
-    scale = getattr(system, "x_scale", None)
-    vec = bool(getattr(system, "vectorized", False))
-    return jacobian_fd(system.rhs, x0, v_v, scale=scale, vectorized=vec)
-
-
 def eigen_analysis(system, v_v: float, x0=None, x_guess=None) -> EigenResult:
     """Quasi-steady state (unless ``x0`` given), Jacobian and eigenvalues."""
-    from mtb_mbs.stability.steady import steady_state
     if x0 is None:
         x0 = steady_state(system, v_v, x_guess)
     J = system_jacobian(system, x0, v_v)

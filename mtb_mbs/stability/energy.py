@@ -82,7 +82,8 @@ def energy_sweep(system, sweep, *, amplitude: float = 1e-3, coord: int = 0) -> d
     """ΔE_P split over a :class:`~mtb_mbs.stability.hopf.SweepResult`:
     {mechanism: (n,) J} plus "total" (NaN where no oscillatory mode exists,
     e.g. overdamped by lateral friction at very low velocity)."""
-    from mtb_mbs.stability.eigen import eigen_of_jacobian, system_jacobian
+    from mtb_mbs.stability.eigen import eigen_of_jacobian
+    from mtb_mbs.stability.jacobian import system_jacobian
     rows = []
     for v, x0 in zip(sweep.v_v, sweep.x0):
         e = eigen_of_jacobian(system_jacobian(system, x0, v), v, x0)

@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from mtb_mbs.stability.eigen import (EigenResult, eigen_of_jacobian,
-                                     system_jacobian)
+from mtb_mbs.stability.eigen import EigenResult, eigen_of_jacobian
+from mtb_mbs.stability.jacobian import system_jacobian
 from mtb_mbs.stability.steady import VelocityError, quasi_steady_state, steady_state
 
 KMH = 1.0 / 3.6  # m/s per km/h

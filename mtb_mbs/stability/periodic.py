@@ -198,7 +198,8 @@ def cycle_at(system, v_v: float, *, coord: int = 0, t_settle_s: float = 1.0,
     try:
         po = find_periodic_orbit(system, v_v, sim.X[-1], coord=coord, level=x0[coord] + 0.3 * a)
     except ShootingError as exc:
-        from mtb_mbs.stability.eigen import eigen_of_jacobian, system_jacobian
+        from mtb_mbs.stability.eigen import eigen_of_jacobian
+        from mtb_mbs.stability.jacobian import system_jacobian
         e = eigen_of_jacobian(system_jacobian(system, x0, v_v), v_v, x0)
         state = "stable" if e.max_real < 0 else "unstable"
         raise ShootingError(f"no periodic orbit found near the simulated motion at v_v = {v_v:.4g} m/s "

@@ -2,7 +2,7 @@
 
 MODEL §7, thesis §3.3: the quasi-steady state (α0, φ0, α̇0 = 0, φ̇0 = 0) at a
 frozen velocity v_v.  Solved by a damped Newton iteration on the state with a
-central-difference Jacobian (:func:`mtb_mbs.stability.eigen.jacobian_fd`);
+central-difference Jacobian (:func:`mtb_mbs.stability.jacobian.jacobian_fd`);
 along a velocity branch the previous solution (and a secant predictor) seeds
 the next one, and the Jacobian of the previous point is reused as long as the
 iteration contracts (chord Newton), which keeps a 300-point sweep cheap.
@@ -14,7 +14,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from mtb_mbs.stability.eigen import system_jacobian
+from mtb_mbs.stability.jacobian import system_jacobian
 
 
 class SteadyStateError(ValueError):

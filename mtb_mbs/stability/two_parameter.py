@@ -30,7 +30,8 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from mtb_mbs.stability.continuation import ContinuationError, ContinuationOptions
-from mtb_mbs.stability.eigen import eigen_of_jacobian, system_jacobian
+from mtb_mbs.stability.eigen import eigen_of_jacobian
+from mtb_mbs.stability.jacobian import system_jacobian
 from mtb_mbs.stability.steady import steady_state
 
 KMH = 1.0 / 3.6  # m/s per km/h
