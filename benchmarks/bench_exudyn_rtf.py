@@ -22,9 +22,9 @@ ROOT = os.path.dirname(HERE)
 CHILD = r"""
 import dataclasses, json, resource, sys, time
 sys.path.insert(0, {root!r})
-from mtb_mbs.scenario import load_scenario
-from mtb_mbs.params import load_params
-from mtb_mbs.simulate import run
+from mtb_mbs.model.scenario import load_scenario
+from mtb_mbs.model.params import load_params
+from mtb_mbs.mbs.simulate import run
 name, n_e, duration, method = {name!r}, {n_e!r}, {duration!r}, {method!r}
 sc = load_scenario(name)
 params = load_params(sc.path, section="params", overrides={{"elements.n_e": n_e}})

@@ -1,6 +1,6 @@
 """Benchmark: 300-point velocity sweep (150 -> 0.5 km/h) of the brake frame
 model: quasi-steady state (continuation, chord Newton), central-difference
-Jacobian (all 24 perturbed states in one vectorized model_core call) and
+Jacobian (all 24 perturbed states in one vectorized model.core call) and
 eigenvalues at every velocity.  Target: < 2 s on one core.
 
     python benchmarks/bench_frame_sweep.py [--n 300] [--repeat 3]

@@ -25,7 +25,7 @@ KMH = 1.0 / 3.6
 
 def bifurcation_diagram():
     import matplotlib.pyplot as plt
-    from mtb_mbs.params import load_params
+    from mtb_mbs.model.params import load_params
     from mtb_mbs.reduced import make_model
     from mtb_mbs.stability.continuation import (ContinuationOptions, ContinuationProblem,
                                                 continue_cycles, continue_equilibria)

@@ -20,7 +20,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from mtb_mbs.params import load_params  # noqa: E402
+from mtb_mbs.model.params import load_params  # noqa: E402
 from mtb_mbs.reduced import BrakeFrameModel, CornerModel, MinimalModel  # noqa: E402
 from mtb_mbs.stability import (energy_sweep, find_hopf_points, limit_cycle_stats,  # noqa: E402
                                simulate, velocity_grid_kmh, velocity_sweep)

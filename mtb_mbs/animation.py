@@ -3,7 +3,7 @@
 Input is a results directory of `mtb-mbs run` (docs/architecture.md, "Results
 directory"): `timeseries.npz` (t, q (nt,4,3), F_N (nt,4,n_e), v_rel
 (nt,4,n_e,2), F_brake, ...) and `params.json` (loaded with
-`mtb_mbs.params.params_from_dict`).
+`mtb_mbs.model.params.params_from_dict`).
 
 Scene (vehicle frame, x forward, y left, z up; MODEL §1): static rails, the
 four rigid corner magnets with their brake elements (meshes from
@@ -84,9 +84,9 @@ class Results:
 
 
 def _layout_defaults():
-    """(frame, elements, eps_v) from mtb_mbs.params defaults, else geometry.layout defaults."""
+    """(frame, elements, eps_v) from mtb_mbs.model.params defaults, else geometry.layout defaults."""
     try:
-        from mtb_mbs.params import load_params
+        from mtb_mbs.model.params import load_params
         p = load_params()
         return p.frame, p.elements, float(p.friction.eps_v_m_per_s)
     except ImportError:
@@ -145,7 +145,7 @@ def load_results(results_dir) -> Results:
             d = json.loads(pj.read_text())
         except json.JSONDecodeError as exc:
             raise AnimationInputError(f"'{pj}': not valid JSON ({exc})") from None
-        from mtb_mbs.params import params_from_dict
+        from mtb_mbs.model.params import params_from_dict
         p = params_from_dict(d, source=str(pj))
         frame, elements, eps_v, src = p.frame, p.elements, float(p.friction.eps_v_m_per_s), "params.json"
     else:

@@ -24,14 +24,14 @@ def _json_default(o):
 
 
 def _load(args):
-    from .params import load_params
+    from .model.params import load_params
 
     return load_params(args.scenario, section="params") if args.scenario else load_params()
 
 
 def cmd_params(args) -> int:
-    from .derived import derived
-    from .params import params_to_dict
+    from .model.derived import derived
+    from .model.params import params_to_dict
 
     p = _load(args)
     out = {"parameters": params_to_dict(p), "derived": derived(p)}
@@ -65,7 +65,7 @@ def cmd_params(args) -> int:
 
 
 def cmd_modes(args) -> int:
-    from .derived import attracted_modes
+    from .model.derived import attracted_modes
 
     modes = attracted_modes(_load(args))
     i2 = modes.second_asymmetric()
@@ -107,7 +107,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    from .params import ParameterError
+    from .model.params import ParameterError
 
     try:
         return int(args.func(args) or 0)

@@ -23,10 +23,10 @@ def register(subparsers) -> argparse.ArgumentParser:
 
 
 def cmd_run(args) -> int:
-    from mtb_mbs.params import ParameterError
+    from mtb_mbs.model.params import ParameterError
     from mtb_mbs.results import write_results
-    from mtb_mbs.scenario import load_scenario
-    from mtb_mbs.simulate import SimulationDiverged, run
+    from mtb_mbs.model.scenario import load_scenario
+    from mtb_mbs.mbs.simulate import SimulationDiverged, run
 
     try:
         sc = load_scenario(args.scenario)

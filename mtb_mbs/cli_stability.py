@@ -66,7 +66,7 @@ def _value(text: str):
 
 
 def parse_overrides(items) -> dict:
-    from mtb_mbs.params import ParameterError
+    from mtb_mbs.model.params import ParameterError
     out = {}
     for it in items:
         if "=" not in it:
@@ -173,7 +173,7 @@ def plot(result: dict, out_dir: Path) -> list[Path]:
 
 
 def cmd_stability(args) -> int:
-    from mtb_mbs.params import load_params
+    from mtb_mbs.model.params import load_params
 
     overrides = parse_overrides(args.set)
     if args.friction:

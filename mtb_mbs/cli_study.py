@@ -59,7 +59,7 @@ def table(res) -> str:
 def cmd_study(args) -> int:
     from mtb_mbs.study import load_study, run_study
 
-    from mtb_mbs.params import ParameterError
+    from mtb_mbs.model.params import ParameterError
 
     if args.jobs < 1:
         raise ParameterError(f"--jobs {args.jobs}: must be >= 1")

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mtb_mbs.params import params_hash, params_to_dict
+from mtb_mbs.model.params import params_hash, params_to_dict
 
 NPZ_KEYS = ("t", "v_v", "q", "qd", "phi", "i_branch", "F_N", "F_R", "v_rel", "gap", "F_pad", "F_brake",
             "P_mech", "E_mech")
@@ -164,7 +164,7 @@ def dominant_frequency(t, x, f_lo: float = 2.0, f_hi: float = 200.0) -> float:
 
 def summarize(res, rows: dict) -> dict:
     """summary.json content (scenario, hash, timing, oscillation measures, energy)."""
-    from mtb_mbs.scenario import scenario_to_dict
+    from mtb_mbs.model.scenario import scenario_to_dict
 
     sc = res.scenario
     t_all = rows["t"]
@@ -232,7 +232,7 @@ def summarize(res, rows: dict) -> dict:
     f_pad = dominant_frequency(t[i0:], Fpad[i0:, j_pad])
     lin_table = []
     if getattr(res.model, "_contiguous", False) and res.model.drive.u_on_V > 0:
-        from mtb_mbs.linearize import velocity_sweep
+        from mtb_mbs.mbs.linearize import velocity_sweep
 
         v_lo, v_hi = float(np.min(v)), float(np.max(v))
         vs = np.unique(np.round(np.linspace(max(v_lo, 1.0 / 3.6), max(v_hi, 1.0 / 3.6), 8 if v_hi > v_lo else 1), 6))

@@ -29,16 +29,16 @@ A simulated scenario keeps its manoeuvre and solver but runs with the
 variant's parameters (base + overrides), not with its own [params]: set
 ``base_scenario`` to the same scenario to keep its assumptions.
 
-Every variant's parameters are validated by ``mtb_mbs.params.params_from_dict``
+Every variant's parameters are validated by ``mtb_mbs.model.params.params_from_dict``
 (the owners' ranges) BEFORE anything runs; bad input raises ParameterError
 naming the study file and the key.
 
 Per variant (``run_study``): quasi-steady states and eigenvalues over the
 velocities (reduced models: ``mtb_mbs.stability.velocity_sweep`` and
-``find_hopf_points`` (Brent-refined); full model: ``mtb_mbs.linearize.velocity_sweep``,
+``find_hopf_points`` (Brent-refined); full model: ``mtb_mbs.mbs.linearize.velocity_sweep``,
 28 states incl. the fluxes, Hopf points at the sign changes of Re λ_crit
 between grid points refined by Brent's method), the frame mode and the attraction from
-``mtb_mbs.derived``, and optionally ``mtb_mbs.simulate.run`` of a scenario
+``mtb_mbs.model.derived``, and optionally ``mtb_mbs.mbs.simulate.run`` of a scenario
 with the variant's parameters (summary by ``mtb_mbs.results.summarize``).
 Each result goes atomically to ``out_dir/variants/<name>-<params_hash>.json``
 as soon as it is finished; a rerun loads finished variants whose parameter
@@ -60,7 +60,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from mtb_mbs.params import (BrakeParams, ParameterError, params_from_dict, params_hash,
+from mtb_mbs.model.params import (BrakeParams, ParameterError, params_from_dict, params_hash,
                             read_toml)
 
 KMH = 1.0 / 3.6
@@ -140,7 +140,7 @@ class Study:
 
 def _scenario_settings(path: str) -> dict:
     """The parts of a scenario that enter a simulation (its [params] are replaced by the variant's)."""
-    from mtb_mbs.scenario import load_scenario
+    from mtb_mbs.model.scenario import load_scenario
 
     sc = load_scenario(path)
     return {"manoeuvre": dataclasses.asdict(sc.manoeuvre), "solver": dataclasses.asdict(sc.solver),
@@ -186,7 +186,7 @@ def _short_keys(keys: list[str]) -> dict:
 
 
 def _resolve_scenario(value, key: str, src: str, folder: Path) -> str:
-    from mtb_mbs.scenario import resolve_path
+    from mtb_mbs.model.scenario import resolve_path
 
     if not isinstance(value, str) or not value:
         raise ParameterError(f"{src}: study.{key} = {value!r}: must be a scenario name or file path")
@@ -280,13 +280,13 @@ def study_from_dict(table: Mapping, source: str = "study", folder: Path | None =
     base_scn = None
     base = BrakeParams()
     if "base_scenario" in st:
-        from mtb_mbs.scenario import load_scenario
+        from mtb_mbs.model.scenario import load_scenario
 
         base_scn = _resolve_scenario(st["base_scenario"], "base_scenario", src, folder)
         base = load_scenario(base_scn).params
     sim = None
     if "simulate" in st:
-        from mtb_mbs.scenario import load_scenario
+        from mtb_mbs.model.scenario import load_scenario
 
         sim = _resolve_scenario(st["simulate"], "simulate", src, folder)
         load_scenario(sim)  # validate now
@@ -300,7 +300,7 @@ def study_from_dict(table: Mapping, source: str = "study", folder: Path | None =
     has_var, has_grid = "variant" in table, "grid" in table
     if has_var == has_grid:
         raise ParameterError(f"{src}: give either [[variant]] tables or a [grid] table (exactly one)")
-    from mtb_mbs.scenario import load_scenario
+    from mtb_mbs.model.scenario import load_scenario
 
     raw: list[tuple[str, dict]] = []
     var_sim: dict = {}
@@ -448,8 +448,8 @@ def _reduced_sweep(study: Study, p: BrakeParams) -> dict:
 def _full_sweep(study: Study, p: BrakeParams) -> dict:
     from scipy.optimize import brentq
 
-    from mtb_mbs import linearize as lin
-    from mtb_mbs.exudyn_model import Drive, build_model
+    from mtb_mbs.mbs import linearize as lin
+    from mtb_mbs.mbs.assembly import Drive, build_model
 
     v = np.asarray(study.velocities_kmh) * KMH
     model = build_model(p, Drive(v0_m_s=float(v[0]), u_on_V=float(p.supply.u_B_V)))
@@ -476,8 +476,8 @@ def _full_sweep(study: Study, p: BrakeParams) -> dict:
 
 def _simulate(study: Study, variant: Variant) -> dict:
     from mtb_mbs.results import summarize
-    from mtb_mbs.scenario import load_scenario
-    from mtb_mbs.simulate import run
+    from mtb_mbs.model.scenario import load_scenario
+    from mtb_mbs.mbs.simulate import run
 
     sc = load_scenario(study.simulation_of(variant))
     sc = dataclasses.replace(sc, params=variant.params, name=f"{sc.name}[{variant.name}]",
@@ -515,7 +515,7 @@ def _nan_to_none(a) -> list:
 
 def _compute_variant(study: Study, variant: Variant) -> dict:
     """All results of one variant as a JSON-able dict (see run_study)."""
-    from mtb_mbs.derived import derived
+    from mtb_mbs.model.derived import derived
 
     t0 = time.perf_counter()
     p = variant.params

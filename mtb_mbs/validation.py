@@ -2,17 +2,17 @@
 
 Part 1 — exactness: every reduced model (minimal, brake frame, corner; MODEL §6)
 is assembled as a reduced configuration of the Exudyn model
-(``mtb_mbs.exudyn_reduced``) and compared with its own numpy implementation:
+(``mtb_mbs.mbs.reduced_configs``) and compared with its own numpy implementation:
 quasi-steady states, eigenvalues of the full Jacobian incl. flux states
 (central differences of the assembled Exudyn RHS), Hopf velocities and
 frequencies (same sweep, Brent refinement), time histories over 1 s from the
 same perturbation (Exudyn DOPRI5 / ODE23 vs scipy ``solve_ivp`` DOP853).
 
 Part 2 — full vs reduced: the full 12-DOF model (distributed contacts, motional
-eddy MMF, exact kinematics, lateral friction; ``mtb_mbs.exudyn_model``) against
+eddy MMF, exact kinematics, lateral friction; ``mtb_mbs.mbs.assembly``) against
 the brake frame model, with the differences switched on one at a time
 (:func:`chain_steps`): every step is an Exudyn assembly; the last two are
-checked against ``mtb_mbs.exudyn_model.MbsModel`` (``mtb_mbs.linearize``).
+checked against ``mtb_mbs.mbs.assembly.MbsModel`` (``mtb_mbs.mbs.linearize``).
 
 Variants with Hopf points (the reference brake is stable everywhere,
 docs/model_reduced.md §4): minimal ζ = 0.2 %; brake frame and corner model
@@ -31,9 +31,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import linear_sum_assignment
 
-from mtb_mbs import model_core as mc
-from mtb_mbs.exudyn_reduced import ExudynReduced, config_corners, config_from_reduced
-from mtb_mbs.params import load_params
+from mtb_mbs.model import core as mc
+from mtb_mbs.mbs.reduced_configs import ExudynReduced, config_corners, config_from_reduced
+from mtb_mbs.model.params import load_params
 from mtb_mbs.reduced import make_model
 from mtb_mbs.stability.eigen import eigen_analysis, eigen_of_jacobian
 from mtb_mbs.stability.jacobian import system_jacobian
@@ -307,14 +307,14 @@ def run_chain(overrides: dict, velocities_kmh=(3.0, 10.0, 35.0), grid_kmh=None, 
     """Eigen analysis (critical pair, frame-mode pair by MAC against the brake
     frame model's critical mode), Hopf points and max Re λ over the sweep for
     every step of :func:`chain_steps`; the last two steps checked against
-    ``MbsModel`` (``mtb_mbs.linearize.linearize``)."""
-    from mtb_mbs.exudyn_model import Drive, build_model
-    from mtb_mbs.linearize import linearize
+    ``MbsModel`` (``mtb_mbs.mbs.linearize.linearize``)."""
+    from mtb_mbs.mbs.assembly import Drive, build_model
+    from mtb_mbs.mbs.linearize import linearize
 
     p = load_params(overrides=overrides or None)
     steps, fm = chain_steps(p)
     grid_kmh = velocity_grid_kmh(60.0, 1.0, 24) if grid_kmh is None else np.asarray(grid_kmh)
-    from mtb_mbs.derived import attracted_modes
+    from mtb_mbs.model.derived import attracted_modes
 
     modes = attracted_modes(p)
     shapes = {}
@@ -406,12 +406,12 @@ def limit_cycle_comparison(overrides: dict, v_kmh: float, t_end_s: float = 12.0,
 
 def contact_stiffness_diagnostic(params) -> dict:
     """Why '+ translations' moves the yaw mode: the magnetic lateral stiffness
-    (``model_core.magnetic_lateral_stiffness``) of one fictitious contact at
+    (``model.core.magnetic_lateral_stiffness``) of one fictitious contact at
     ξ_C couples y and ψ (k ξ_C), the distributed symmetric magnet does not
     (Σ k_e ξ_e = 0); both have the same yaw stiffness about the pivot.
     Returns the (y, ψ) blocks and the undamped 12-DOF frequencies with each."""
     import scipy.linalg as sl
-    from mtb_mbs.derived import frame_matrices
+    from mtb_mbs.model.derived import frame_matrices
 
     fm = make_model("frame", params, lateral_friction=False)
     mats = frame_matrices(params)
@@ -661,9 +661,9 @@ def render_markdown(rep: ValidationReport) -> str:
          f"`mtb-mbs validate{' --quick' if rep.quick else ''}`: {len(rep.checks)} checks, "
          f"{n_fail} failed, {rep.wall_s:.0f} s wall.", "",
          "Part 1 — each reduced model (minimal, brake frame, corner) assembled as a reduced "
-         "configuration of the Exudyn model (`mtb_mbs.exudyn_reduced`: one NodeGenericODE2 with "
+         "configuration of the Exudyn model (`mtb_mbs.mbs.reduced_configs`: one NodeGenericODE2 with "
          "the yaw coordinates, one ObjectGenericODE2 with the reduced model's own inertia, stiffness "
-         "and damping, one vectorized force user function Tᵀ Q from `model_core.evaluate`, the fluxes "
+         "and damping, one vectorized force user function Tᵀ Q from `model.core.evaluate`, the fluxes "
          "in one ObjectGenericODE1) against the model's numpy right-hand side. Eigenvalues: central "
          "differences of the assembled Exudyn RHS (incl. flux states). Time histories: Exudyn "
          "DOPRI5/ODE23 vs scipy DOP853 (rtol 1e-10) from x0 + 1 mrad, relative L2 norm of the "

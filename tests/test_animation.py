@@ -42,7 +42,7 @@ def _write_results(path, T=2.0, dt=1e-3, params=True, n_e=5):
              gap=np.full((nt, 4, n_e), 1e-3), F_pad=np.zeros((nt, 2)), F_brake=F_brake,
              P_mech=np.zeros(nt), E_mech=np.zeros(nt))
     if params:
-        from mtb_mbs.params import load_params, params_to_dict
+        from mtb_mbs.model.params import load_params, params_to_dict
         (path / "params.json").write_text(json.dumps(params_to_dict(load_params())))
     return path
 
@@ -85,7 +85,7 @@ def test_frame_count_and_times(html):
 def test_embedded_transforms_match_stored_corner_motion(results, html):
     """Decode the packed animation and compare magnet poses with q(t) from timeseries.npz."""
     from geometry.layout import corner_nominal_positions
-    from mtb_mbs.params import load_params
+    from mtb_mbs.model.params import load_params
     dec = anim.read_animation_html(html)
     scale = dec["meta"]["scale"]
     with np.load(results / "timeseries.npz") as z:
@@ -133,7 +133,7 @@ def test_default_scale_peak_is_five_percent_of_magnet_length(results):
 
 
 def test_default_scale_does_not_blow_up_noise():
-    from mtb_mbs.params import load_params
+    from mtb_mbs.model.params import load_params
     frame = load_params().frame
     q = np.zeros((100, 4, 3))
     q[:, 0, 2] = 1e-15 * np.sin(np.arange(100))       # decayed vibration: numerical noise
@@ -202,7 +202,7 @@ def test_beam_segments_follow_attachment_points(results):
 def test_beam_shape_rigid_motion_is_straight_and_clamped_slopes():
     """Hermite interpolation: a small rigid rotation of the whole frame leaves the beams straight;
     a single yawing magnet bends the beam with end slope equal to its yaw, far end straight-clamped."""
-    from mtb_mbs.params import load_params
+    from mtb_mbs.model.params import load_params
     frame = load_params().frame
     X = anim._corner_positions(frame)
     th = 1e-4
@@ -314,7 +314,7 @@ def test_missing_params_json_uses_defaults(tmp_path):
     with pytest.warns(UserWarning, match="params.json"):
         out = anim.export_animation(r, fps=10)
     assert out == r / "animation.html" and out.stat().st_size > 0
-    from mtb_mbs.params import load_params
+    from mtb_mbs.model.params import load_params
     with pytest.warns(UserWarning, match="params.json"):
         assert anim.load_results(r).frame == load_params().frame     # the reference layout
 
@@ -322,7 +322,7 @@ def test_missing_params_json_uses_defaults(tmp_path):
 def test_params_json_layout_is_used(tmp_path):
     """A results directory of a variant (wider gauge) is drawn with that variant's corner positions."""
     from geometry.layout import corner_nominal_positions
-    from mtb_mbs.params import load_params, params_to_dict
+    from mtb_mbs.model.params import load_params, params_to_dict
     r = _write_results(tmp_path / "wide", T=0.5)
     p = load_params(overrides={"frame.gauge_m": 1.6})
     (r / "params.json").write_text(json.dumps(params_to_dict(p)))

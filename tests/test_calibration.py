@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from mtb_mbs.derived import attracted_modes, derived
-from mtb_mbs.params import load_params
+from mtb_mbs.model.derived import attracted_modes, derived
+from mtb_mbs.model.params import load_params
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +47,7 @@ def test_motional_flux_drop_20_to_30_percent_leading_endpiece_most(d):
 
 
 def test_dry_friction_has_static_plateau(d):
-    from mtb_mbs.friction import characteristic
+    from mtb_mbs.model.friction import characteristic
 
     law = characteristic(load_params().friction.characteristic)
     assert law.dmu_dv(0.0) == pytest.approx(0.0, abs=1e-12)

@@ -6,7 +6,7 @@ import pytest
 
 from geometry.modal import frame_modes
 from mtb_mbs.cli import main
-from mtb_mbs.params import load_params
+from mtb_mbs.model.params import load_params
 
 
 def test_params_json_has_parameters_and_derived_block(capsys):

@@ -176,7 +176,7 @@ def test_bad_options_and_start_raise():
 # --------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def minimal_steep2():
-    from mtb_mbs.params import load_params
+    from mtb_mbs.model.params import load_params
     from mtb_mbs.reduced import make_model
     return make_model("minimal", load_params(overrides={"friction.characteristic": "steep2",
                                                          "damping.modal_damping_ratio": 0.002}))
@@ -305,7 +305,7 @@ def test_named_parameter_damping_ratio(minimal_steep2):
     """Freed parameter damping.modal_damping_ratio at 12 km/h: the Hopf point
     in ζ is where the critical pair of the model built with that ζ has zero real
     part; below it the equilibrium is unstable."""
-    from mtb_mbs.params import load_params
+    from mtb_mbs.model.params import load_params
     from mtb_mbs.reduced import make_model
     from mtb_mbs.stability import eigen_analysis
     p = load_params(overrides={"friction.characteristic": "steep2"})

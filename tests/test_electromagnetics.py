@@ -17,8 +17,8 @@ from electromagnetics.forces import magnetic_energy
 from electromagnetics.mec import effective_reluctance, element_fluxes, motional_weights
 from electromagnetics.params import AirGap, ElectromagneticsError, MagnetCircuit, SupplyCircuit
 from electromagnetics.steady import steady_state_full
-from mtb_mbs import model_core as mc
-from mtb_mbs.params import load_params
+from mtb_mbs.model import core as mc
+from mtb_mbs.model.params import load_params
 
 
 @pytest.fixture(scope="module")

@@ -5,12 +5,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from mtb_mbs import model_core as mc
-from mtb_mbs.exudyn_model import Drive, build_model
-from mtb_mbs.linearize import AssembledRHS, constant_inputs, jacobian, linearize, quasi_steady_state
-from mtb_mbs.params import load_params
-from mtb_mbs.scenario import load_scenario
-from mtb_mbs.simulate import run
+from mtb_mbs.model import core as mc
+from mtb_mbs.mbs.assembly import Drive, build_model
+from mtb_mbs.mbs.linearize import AssembledRHS, constant_inputs, jacobian, linearize, quasi_steady_state
+from mtb_mbs.model.params import load_params
+from mtb_mbs.model.scenario import load_scenario
+from mtb_mbs.mbs.simulate import run
 
 
 @pytest.fixture(scope="module")

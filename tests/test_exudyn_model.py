@@ -3,10 +3,10 @@ import numpy as np
 import pytest
 import exudyn as exu
 
-from mtb_mbs import model_core as mc
-from mtb_mbs.exudyn_model import Drive, build_model
-from mtb_mbs.params import load_params
-from mtb_mbs.linearize import quasi_steady_state, frame_frequencies
+from mtb_mbs.model import core as mc
+from mtb_mbs.mbs.assembly import Drive, build_model
+from mtb_mbs.model.params import load_params
+from mtb_mbs.mbs.linearize import quasi_steady_state, frame_frequencies
 from geometry.frame_fe import influence_coefficients, REFERENCE_SUPPORT
 from geometry.modal import frame_modes
 
@@ -144,8 +144,8 @@ def test_energy_balance(p):
     """∫P_mech dt (contact + magnetic forces, thesis Eq. 4) = Δ(T + V) + ∫q̇ᵀDq̇ dt over a
     run with a growing/decaying oscillation. Tolerance 0.1 % of the largest term (trapezoidal
     integration of P and q̇ᵀDq̇ on the 5 kHz output grid; measured 4e-5)."""
-    from mtb_mbs.simulate import run
-    from mtb_mbs.scenario import load_scenario
+    from mtb_mbs.mbs.simulate import run
+    from mtb_mbs.model.scenario import load_scenario
     import dataclasses
 
     sc = load_scenario("constant_velocity")
@@ -198,8 +198,8 @@ def test_output_grid_interpolation_accuracy(p):
     middle of the run is resolved (no smearing before it)."""
     import dataclasses
     from scipy.integrate import solve_ivp
-    from mtb_mbs.scenario import load_scenario
-    from mtb_mbs.simulate import run, drive_from_scenario
+    from mtb_mbs.model.scenario import load_scenario
+    from mtb_mbs.mbs.simulate import run, drive_from_scenario
 
     sc = load_scenario("reference_braking")
     man = dataclasses.replace(sc.manoeuvre, initial_velocity_kmh=20.0, duration_s=0.12,

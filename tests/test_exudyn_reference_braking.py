@@ -2,11 +2,11 @@
 import numpy as np
 import pytest
 
-from mtb_mbs.exudyn_model import Drive, build_model
-from mtb_mbs.linearize import linearize
+from mtb_mbs.mbs.assembly import Drive, build_model
+from mtb_mbs.mbs.linearize import linearize
 from mtb_mbs.results import summarize
-from mtb_mbs.scenario import load_scenario
-from mtb_mbs.simulate import run
+from mtb_mbs.model.scenario import load_scenario
+from mtb_mbs.mbs.simulate import run
 
 
 SCENARIOS = ("reference_braking", "critical_braking")

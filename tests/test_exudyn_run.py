@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from mtb_mbs import cli_run
-from mtb_mbs.params import params_from_dict, load_params, params_hash
+from mtb_mbs.model.params import params_from_dict, load_params, params_hash
 from mtb_mbs.results import NPZ_KEYS, atomic_write_bytes, csv_columns
-from mtb_mbs.scenario import SCENARIO_DIR, load_scenario
-from mtb_mbs.simulate import SimulationDiverged, run
+from mtb_mbs.model.scenario import SCENARIO_DIR, load_scenario
+from mtb_mbs.mbs.simulate import SimulationDiverged, run
 
 
 def _short(tmp_path, name="constant_velocity", **man):
@@ -96,7 +96,7 @@ def test_activation_builds_up_flux(tmp_path):
     branches: the step excites only the common mode, so φ(t) = φ_ss (1 − e^{−(t−t_s)/τ}) with the
     quarter-circuit τ = (G + N²/R_el)/R_eff at the run's geometry and velocity (MODEL §3)."""
     from electromagnetics.circuit import quarter_time_constant
-    from mtb_mbs import model_core as mc
+    from mtb_mbs.model import core as mc
     sc = load_scenario(_short(tmp_path, "activation", duration_s=0.4))
     res = run(sc, progress=False)
     r = res.rows

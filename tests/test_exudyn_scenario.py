@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 from hypothesis import given, settings, strategies as st, HealthCheck
 
-from mtb_mbs.params import ParameterError
-from mtb_mbs.scenario import SCENARIO_DIR, load_scenario, resolve_path, _RULES
+from mtb_mbs.model.params import ParameterError
+from mtb_mbs.model.scenario import SCENARIO_DIR, load_scenario, resolve_path, _RULES
 
 SHIPPED = ("reference_braking", "constant_velocity", "activation", "variant_beam_stiffness",
            "variant_segmentation")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from mtb_mbs.friction import (
+from mtb_mbs.model.friction import (
     CHARACTERISTICS, DATA_DIR, ExponentialLaw, FrictionError, RationalLaw, StribeckLaw, TabulatedLaw,
     characteristic, friction_force, friction_force_jacobian, friction_force_x, friction_force_x_dv,
     law_from_dict, law_to_dict,

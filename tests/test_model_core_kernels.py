@@ -1,4 +1,4 @@
-"""Jitted model_core kernels against a straightforward numpy evaluation of the
+"""Jitted model.core kernels against a straightforward numpy evaluation of the
 MODEL.md formulas (§1 exact rigid-body kinematics, §3 air gap / magnetic
 equivalent circuit / virtual-work forces / 6×6 supply circuit, §4 friction) at
 random states, and the consistency of evaluate, evaluate_rates and its flat
@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from electromagnetics.params import MU0
-from mtb_mbs import model_core as mc
-from mtb_mbs.friction import StribeckLaw, TabulatedLaw, friction_force
-from mtb_mbs.params import load_params
+from mtb_mbs.model import core as mc
+from mtb_mbs.model.friction import StribeckLaw, TabulatedLaw, friction_force
+from mtb_mbs.model.params import load_params
 
 LAW = StribeckLaw(mu_s=0.21, mu_k=0.08, v_s_m_s=3.0, exponent=2.0)
 

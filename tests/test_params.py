@@ -7,7 +7,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mtb_mbs.cli import main
-from mtb_mbs.params import (
+from mtb_mbs.model.params import (
     BrakeParams,
     ParameterError,
     load_params,

@@ -78,7 +78,7 @@ def test_minimal_model_cycle_is_a_fixed_point():
     — section α = α0, α̇ > 0 gives one point, the plot draws (α, α̇)."""
     import matplotlib
     matplotlib.use("Agg")
-    from mtb_mbs.params import load_params
+    from mtb_mbs.model.params import load_params
     from mtb_mbs.reduced import make_model
     m = make_model("minimal", load_params(overrides={"friction.characteristic": "steep2",
                                                       "damping.modal_damping_ratio": 0.002}))

@@ -1,4 +1,4 @@
-"""Reduced models (MODEL §6): maps onto model_core, tuning to the frame mode,
+"""Reduced models (MODEL §6): maps onto model.core, tuning to the frame mode,
 consistency of eigenvalues and energy, bad input."""
 import subprocess
 import sys
@@ -9,7 +9,7 @@ import pytest
 
 from geometry.frame_fe import pivot_transform
 from geometry.modal import mass_matrix
-from mtb_mbs.params import ParameterError, load_params
+from mtb_mbs.model.params import ParameterError, load_params
 from mtb_mbs.reduced import (BrakeFrameModel, CornerModel, MinimalModel, ModelError,
                              frame_mode_data, make_model)
 from mtb_mbs.stability import eigen_analysis, energy_linear_mode
@@ -192,7 +192,7 @@ def test_frame_and_corner_models_follow_the_friction_lateral_parameter():
     without an extra model option, and gives the same model as the explicit option."""
     import numpy as np
 
-    from mtb_mbs.params import load_params
+    from mtb_mbs.model.params import load_params
     from mtb_mbs.reduced import make_model
 
     p = load_params(overrides={"friction.lateral": False})

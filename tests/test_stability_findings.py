@@ -14,7 +14,7 @@ from functools import lru_cache
 import numpy as np
 import pytest
 
-from mtb_mbs.params import load_params
+from mtb_mbs.model.params import load_params
 from mtb_mbs.reduced import BrakeFrameModel, MinimalModel
 from mtb_mbs.stability import (energy_linear_mode, eigen_analysis, find_hopf_points,
                                limit_cycle_stats, simulate, velocity_grid_kmh, velocity_sweep)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from mtb_mbs import study as S
-from mtb_mbs.params import ParameterError
+from mtb_mbs.model.params import ParameterError
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -15,7 +15,7 @@ from functools import lru_cache
 import numpy as np
 import pytest
 
-from mtb_mbs.params import load_params, params_from_dict
+from mtb_mbs.model.params import load_params, params_from_dict
 from mtb_mbs.reduced import make_model
 from mtb_mbs.stability.continuation import ContinuationOptions
 from mtb_mbs.stability.eigen import eigen_analysis

@@ -1,6 +1,6 @@
 """Validation of the Exudyn model against the reduced models (issue 5).
 
-The reduced configurations of the Exudyn model (mtb_mbs.exudyn_reduced) must
+The reduced configurations of the Exudyn model (mtb_mbs.mbs.reduced_configs) must
 reproduce the numpy reduced models exactly (right-hand side, quasi-steady
 states, eigenvalues incl. fluxes, Hopf points, time histories from the Exudyn
 solver), and the chain brake frame model -> full model must end in MbsModel.
@@ -11,7 +11,7 @@ import json
 import numpy as np
 import pytest
 
-from mtb_mbs.exudyn_reduced import ConfigError, ExudynReduced, config_from_reduced, exudyn_of
+from mtb_mbs.mbs.reduced_configs import ConfigError, ExudynReduced, config_from_reduced, exudyn_of
 from mtb_mbs.reduced import make_model
 from mtb_mbs.stability.steady import VelocityError
 from mtb_mbs import validation as V

@@ -9,7 +9,7 @@
   intermediate elements and rear endpiece, motional eddy MMF, in-plane
   friction; state (α, α̇, φ) (Paper E).
 
-All per-element physics comes from :mod:`mtb_mbs.model_core`; the models
+All per-element physics comes from :mod:`mtb_mbs.model.core`; the models
 only map the yaw coordinates onto the corner coordinates (q = T β).
 """
 from mtb_mbs.reduced.common import MODELS, ModelError, QuarterModel, frame_mode_data

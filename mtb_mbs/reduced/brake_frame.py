@@ -10,7 +10,7 @@ coefficients of the elastic frame (pads included):
     D = Tᵀ (b K_f + D_pad) T (structural damping, MODEL §2; switchable),
 
 one fictitious contact point per magnet (``reduced.common.one_contact``), the
-four fluxes from the shared full circuit (branches 14, 23; ``model_core``).
+four fluxes from the shared full circuit (branches 14, 23; ``model.core``).
 State x = (β_1..4, β̇_1..4, φ_1..4) ∈ R¹² (thesis Eq. 13).
 """
 from __future__ import annotations
@@ -23,7 +23,7 @@ from electromagnetics.circuit import full_circuit_rates
 from geometry.frame_fe import pivot_transform, yaw_influence_block
 from geometry.modal import mass_matrix
 
-from mtb_mbs import model_core as mc
+from mtb_mbs.model import core as mc
 from mtb_mbs.reduced.common import (SteadyStateCache, check_velocity, frame_mode_data, one_contact,
                                     power_split, resolve_params, slip_speed)
 from mtb_mbs.stability.steady import quasi_steady_state
@@ -81,7 +81,7 @@ class BrakeFrameModel(SteadyStateCache):
         return ev
 
     def evaluate(self, X, v_v, u_B=None):
-        """model_core.evaluate of the full circuit for one state (12,)."""
+        """model.core.evaluate of the full circuit for one state (12,)."""
         x = np.asarray(X, float).reshape(12)
         q = (self.T @ x[0:4]).reshape(4, 3)
         qd = (self.T @ x[4:8]).reshape(4, 3)

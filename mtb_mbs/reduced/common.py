@@ -4,7 +4,7 @@ mechanics derived from the frame, and the quarter-model core.
 The reduced models are thin maps onto the shared physics: the corner
 coordinates are q = T β (yaw β about a pivot P, ``geometry.frame_fe.
 pivot_transform``: x = η_P β, y = −ξ_P β, ψ = β); all contact, magnetic,
-friction and circuit quantities come from ``mtb_mbs.model_core.evaluate``
+friction and circuit quantities come from ``mtb_mbs.model.core.evaluate``
 (linear kinematics); the generalized force is Q_β = Tᵀ Q, the inertia
 I = Tᵀ M T, the stiffness from the influence coefficients (brake frame model)
 or from the frame mode (quarter models, below).
@@ -29,8 +29,8 @@ import numpy as np
 from geometry.frame_fe import pivot_transform
 from geometry.modal import mode_pivots
 
-from mtb_mbs import model_core as mc
-from mtb_mbs.params import BrakeParams, ParameterError, load_params
+from mtb_mbs.model import core as mc
+from mtb_mbs.model.params import BrakeParams, ParameterError, load_params
 from mtb_mbs.stability.steady import VelocityError, quasi_steady_state
 
 KMH = 1.0 / 3.6
@@ -56,13 +56,13 @@ class FrameModeData:
     f_hz: float
     pivots: np.ndarray       # (4, 2) (ξ_P, η_P) per corner
     label: str
-    matrices: object         # mtb_mbs.derived.FrameMatrices
+    matrices: object         # mtb_mbs.model.derived.FrameMatrices
 
 
 def frame_mode_data(p: BrakeParams) -> FrameModeData:
     """Second asymmetric in-plane mode with the magnets attracted (MODEL §9)
     and its pivots (``geometry.modal.mode_pivots``)."""
-    from mtb_mbs.derived import attracted_modes, frame_matrices
+    from mtb_mbs.model.derived import attracted_modes, frame_matrices
     fm = frame_matrices(p)
     modes = attracted_modes(p)
     i = int(modes.second_asymmetric())
@@ -123,7 +123,7 @@ class QuarterMechanics:
     I_P_kgm2: float
     c_T_Nm_per_rad: float
     d_T_Nms_per_rad: float
-    k_mag_Nm_per_rad: float  # magnetic lateral stiffness about O (from model_core)
+    k_mag_Nm_per_rad: float  # magnetic lateral stiffness about O (from model.core)
     f_mode_hz: float
     zeta: float
 
@@ -158,7 +158,7 @@ def resolve_params(params) -> BrakeParams:
     if params is None:
         return load_params()
     if not isinstance(params, BrakeParams):
-        raise ParameterError(f"params = {params!r}: must be a BrakeParams (mtb_mbs.params.load_params())")
+        raise ParameterError(f"params = {params!r}: must be a BrakeParams (mtb_mbs.model.params.load_params())")
     return params
 
 
@@ -224,7 +224,7 @@ class QuarterModel(SteadyStateCache):
 
     State x = (α, α̇, φ):
         I_P α̈ = tᵀ Q(q = t α, q̇ = t α̇, φ) − c_T α − d_T α̇,
-        φ̇ = quarter-circuit rate (``model_core.evaluate``).
+        φ̇ = quarter-circuit rate (``model.core.evaluate``).
     ``rhs`` is vectorized: x may be (3,) or (3, N).
     """
 
@@ -253,7 +253,7 @@ class QuarterModel(SteadyStateCache):
 
     # -- physics map -------------------------------------------------------
     def evaluate(self, X, v_v, u_B=None) -> mc.CoreEval:
-        """model_core.evaluate for states X (3, N) (one row per state)."""
+        """model.core.evaluate for states X (3, N) (one row per state)."""
         X = np.asarray(X, dtype=float).reshape(3, -1)
         q = X[0][:, None] * self.t[None, :]
         qd = X[1][:, None] * self.t[None, :]

@@ -5,7 +5,7 @@ three contact points / magnetic branches: front endpiece, the intermediate
 elements condensed into one branch (areas summed, at their area centroid,
 motional weight = area-weighted mean of the elements'), rear endpiece.
 Transformer and motional eddy MMFs (``electromagnetics.mec``), in-plane
-friction with the regularized sign (``mtb_mbs.friction.friction_force``).
+friction with the regularized sign (``mtb_mbs.model.friction.friction_force``).
 State (α, α̇, φ), φ the total flux; the branch fluxes follow algebraically.
 """
 from __future__ import annotations

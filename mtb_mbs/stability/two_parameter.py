@@ -137,7 +137,7 @@ def _model_builder(model_factory, p_name_or_setter, params):
     if p_name_or_setter is None:
         return model_factory, "p"
     if isinstance(p_name_or_setter, str):
-        from mtb_mbs.params import load_params, params_from_dict
+        from mtb_mbs.model.params import load_params, params_from_dict
         base = load_params() if params is None else params
         key = p_name_or_setter
         return (lambda p: model_factory(params_from_dict({key: float(p)}, base=base))), key
@@ -393,7 +393,7 @@ def make_hopf_curve_figure(path="docs/figures/hopf_curve_minimal.png", *, zeta: 
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from mtb_mbs.params import load_params, params_from_dict
+    from mtb_mbs.model.params import load_params, params_from_dict
     from mtb_mbs.reduced import make_model
     from mtb_mbs.stability.hopf import find_hopf_points
     base = load_params(overrides=None if zeta is None else {"damping.modal_damping_ratio": zeta})

@@ -10,19 +10,19 @@ and the full 12-DOF model:
 * one ``ObjectGenericODE2`` with mass Tᵀ M T, stiffness (δ_ψψ⁻¹, c_T or
   K_f + K_pad), damping (Tᵀ D T, d_T) — taken from the reduced model objects,
   nothing is derived twice — and ONE vectorized force user function returning
-  Tᵀ Q(q = Tβ, q̇ = Tβ̇, φ) from ``model_core.evaluate``,
+  Tᵀ Q(q = Tβ, q̇ = Tβ̇, φ) from ``model.core.evaluate``,
 * the fluxes φ (1 quarter circuit, 4 full circuit) in one ``NodeGenericODE1`` /
   ``ObjectGenericODE1`` whose right-hand side is the same evaluation's φ̇.
 
 Exudyn user functions cannot read other nodes' states: the force function
 reads φ, the flux function reads β, β̇ from ``mbs.systemData`` (current
-configuration), as ``mtb_mbs.exudyn_model`` does.  Correctness of that
+configuration), as ``mtb_mbs.mbs.assembly`` does.  Correctness of that
 coupling is measured by ``mtb_mbs.validation`` (time histories from the
 Exudyn solver against scipy on the reduced model's own right-hand side).
 
 The first-order right-hand side ẋ = f(x), x = (β, β̇, φ), is evaluated from
 the ASSEMBLED system (state set in ``mbs.systemData``, ODE2 residual solved
-with the system mass matrix, ODE1 residual), as ``mtb_mbs.linearize`` does,
+with the system mass matrix, ODE1 residual), as ``mtb_mbs.mbs.linearize`` does,
 so the stability toolkit (``mtb_mbs.stability``) applies to it unchanged.
 """
 from __future__ import annotations
@@ -34,7 +34,7 @@ import numpy as np
 import exudyn as exu
 from exudyn.itemInterface import NodeGenericODE1, NodeGenericODE2, ObjectGenericODE1, ObjectGenericODE2
 
-from mtb_mbs import model_core as mc
+from mtb_mbs.model import core as mc
 from mtb_mbs.stability.steady import VelocityError, quasi_steady_state
 
 _CUR = exu.ConfigurationType.Current
@@ -112,9 +112,9 @@ def config_from_reduced(model) -> ReducedConfig:
 
 def config_corners(params, core: mc.CoreModel, name: str = "corners", structural_damping: bool = True) -> ReducedConfig:
     """12 corner coordinates (T = identity): M, K_f + K_pad, b K_f + D_pad of
-    ``mtb_mbs.derived.frame_matrices`` with any core (contacts, kinematics,
+    ``mtb_mbs.model.derived.frame_matrices`` with any core (contacts, kinematics,
     friction): the steps from the brake frame model to the full model."""
-    from mtb_mbs.derived import frame_matrices
+    from mtb_mbs.model.derived import frame_matrices
 
     if core.circuit != "full":
         raise ConfigError("config_corners: needs the full circuit (4 magnets)")
@@ -181,7 +181,7 @@ class ExudynReduced:
 
     # ----------------------------------------------------------- user functions
     def evaluate(self, beta, betad, phi) -> mc.CoreEval:
-        """model_core.evaluate at q = T β, q̇ = T β̇ (the constant inputs v_v, u_B)."""
+        """model.core.evaluate at q = T β, q̇ = T β̇ (the constant inputs v_v, u_B)."""
         self.n_eval += 1
         q = (self.T @ np.asarray(beta, float)).reshape(self.m, 3)
         qd = (self.T @ np.asarray(betad, float)).reshape(self.m, 3)

@@ -6,7 +6,7 @@ proportional damping D = b·K_f, b = 2ζ/ω at the frame's second asymmetric
 mode (MODEL §2), plus the transmission pads K_pad = k_pad·pad_rowsᵀpad_rows,
 D_pad = d_pad·pad_rowsᵀpad_rows, all in ONE ObjectGenericODE2 over the 12
 corner coordinates. All contact and magnetic forces of all elements come from
-ONE call of ``mtb_mbs.model_core.evaluate`` per right-hand-side evaluation
+ONE call of ``mtb_mbs.model.core.evaluate`` per right-hand-side evaluation
 (exact rigid-body kinematics); the four fluxes are ONE ObjectGenericODE1 whose
 right-hand side is the same evaluation's φ̇ (6×6 circuit solve, MODEL §3).
 
@@ -41,7 +41,7 @@ from exudyn.itemInterface import (
     ObjectConnectorCoordinateSpringDamper, NodePointGround,
 )
 
-from mtb_mbs import model_core as mc
+from mtb_mbs.model import core as mc
 
 _CUR = exu.ConfigurationType.Current
 FRAMES = ("condensed", "beams")
@@ -278,7 +278,7 @@ class MbsModel:
                            np.asarray(phi, float).reshape(4), self.drive.v(t), self.drive.u(t))
 
     def _rates(self, t: float, q, qd, phi):
-        """(Q (12,), φ̇ (4,)) at time t: ``model_core.evaluate_rates`` (hot path)."""
+        """(Q (12,), φ̇ (4,)) at time t: ``model.core.evaluate_rates`` (hot path)."""
         self.n_eval += 1
         dr = self.drive
         return mc.evaluate_rates(self.core, q, qd, phi, dr.v(t), dr.u(t), flat=True)

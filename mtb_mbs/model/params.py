@@ -38,7 +38,7 @@ class ParameterError(ValueError):
 class FrictionParams:
     """Friction at every brake element (MODEL §4).
 
-    characteristic: a named characteristic of mtb_mbs.friction.CHARACTERISTICS,
+    characteristic: a named characteristic of mtb_mbs.model.friction.CHARACTERISTICS,
         or "custom" to use the `custom` law table (law = "rational" | "exponential"
         | "stribeck" | "tabulated", with that law's fields).
     eps_v_m_per_s: regularization speed of the Coulomb law (≤ 1e-3 resolves stick).

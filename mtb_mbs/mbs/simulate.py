@@ -5,7 +5,7 @@ checked for NaN/inf, blow-up and step-size collapse: ``SimulationDiverged``
 names the simulated time and the worst state). The states are interpolated
 by cubic splines onto the uniform output grid (the maximum step never exceeds
 the output interval) and every output row is evaluated once more with
-``mtb_mbs.model_core.evaluate`` for the element quantities.
+``mtb_mbs.model.core.evaluate`` for the element quantities.
 """
 from __future__ import annotations
 
@@ -17,9 +17,9 @@ import numpy as np
 import exudyn as exu
 from scipy.interpolate import CubicHermiteSpline
 
-from mtb_mbs import model_core as mc
-from mtb_mbs.exudyn_model import Drive, MbsModel, build_model
-from mtb_mbs.scenario import EXPLICIT, Scenario, load_scenario
+from mtb_mbs.model import core as mc
+from mtb_mbs.mbs.assembly import Drive, MbsModel, build_model
+from mtb_mbs.model.scenario import EXPLICIT, Scenario, load_scenario
 
 _CUR = exu.ConfigurationType.Current
 CORNER_NAMES = ("1", "2", "3", "4")
@@ -60,7 +60,7 @@ def initial_state(model: MbsModel, sc: Scenario):
         if dr.u(0.0) > 0:
             x[24:] = mc.steady_flux(model.core, np.zeros((4, 3)), dr.v(0.0), dr.u(0.0))
     else:
-        from mtb_mbs.linearize import quasi_steady_state
+        from mtb_mbs.mbs.linearize import quasi_steady_state
 
         u0 = dr.u(0.0)
         x = quasi_steady_state(model, dr.v(0.0), u0) if u0 > 0 else np.zeros(28)
@@ -194,7 +194,7 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
     q0, qd0, phi0 = model.get_state(exu.ConfigurationType.Initial)
     x_start = np.concatenate([q0, qd0, phi0])
     wall_solve = 0.0
-    from mtb_mbs.linearize import AssembledRHS
+    from mtb_mbs.mbs.linearize import AssembledRHS
 
     try:
         for a, b in zip(breaks[:-1], breaks[1:]):

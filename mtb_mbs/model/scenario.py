@@ -25,7 +25,7 @@
     kinematics = "exact"
 
 Any unknown key, wrong type or out-of-range value raises
-``mtb_mbs.params.ParameterError`` naming the file and the key.
+``mtb_mbs.model.params.ParameterError`` naming the file and the key.
 """
 from __future__ import annotations
 
@@ -34,10 +34,10 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from mtb_mbs.params import BrakeParams, ParameterError, load_params, read_toml
+from mtb_mbs.model.params import BrakeParams, ParameterError, load_params, read_toml
 
 KMH = 1.0 / 3.6
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+SCENARIO_DIR = Path(__file__).resolve().parent.parent.parent / "scenarios"
 DEFAULT_SCENARIO = "reference_braking"
 METHODS = ("DOPRI5", "RK44", "RK67", "ODE23", "ExplicitEuler", "ExplicitMidpoint", "RK33",
            "GeneralizedAlpha", "TrapezoidalIndex2")

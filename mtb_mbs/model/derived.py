@@ -14,7 +14,7 @@ from electromagnetics.circuit import full_time_constants, quarter_time_constant
 from geometry.frame_fe import frame_stiffness, pad_stiffness
 from geometry.modal import FrameModes, frame_modes, mode_pivots
 
-from . import model_core as mc
+from . import core as mc
 from .params import BrakeParams
 
 KMH = 1.0 / 3.6

@@ -16,7 +16,7 @@ import numpy as np
 import exudyn as exu
 import scipy.optimize as so
 
-from mtb_mbs.exudyn_model import Drive, MbsModel
+from mtb_mbs.mbs.assembly import Drive, MbsModel
 
 _CUR = exu.ConfigurationType.Current
 N_STATE = 28
@@ -69,7 +69,7 @@ def constant_inputs(model: MbsModel, v_v: float, u_B: float):
 def quasi_steady_state(model: MbsModel, v_v: float, u_B: float | None = None, x_guess=None,
                        tol: float = 1e-12) -> np.ndarray:
     """x₀ with q̇ = 0, q̈ = 0, φ̇ = 0 at constant v_v (MODEL §7), from the assembled RHS."""
-    from mtb_mbs import model_core as mc
+    from mtb_mbs.model import core as mc
 
     u = model.drive.u_on_V if u_B is None else float(u_B)
     with constant_inputs(model, v_v, u):

@@ -55,7 +55,7 @@ __all__ = [
 
 KMH = 1.0 / 3.6  # m/s per km/h
 MU_MAX = 2.0  # upper bound of any friction coefficient (exclusive)
-DATA_DIR = Path(__file__).resolve().parent / "data"
+DATA_DIR = Path(__file__).resolve().parent.parent / "data"   # mtb_mbs/data (package data)
 _PREFIX = "friction"
 
 
