@@ -12,7 +12,7 @@ import sys
 
 def register(subparsers) -> argparse.ArgumentParser:
     """Add the `animate` subcommand to an argparse subparsers object (sets func=run)."""
-    from mtb_mbs.animation import COLOR_MODES
+    from mtb_mbs.report.animation import COLOR_MODES
     p = subparsers.add_parser(
         "animate", help="write a self-contained 3D vibration animation (HTML) of a results directory",
         description="Write a self-contained meshcat HTML (opens offline) of the frame vibration of a run: "
@@ -40,7 +40,7 @@ def register(subparsers) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     """Execute `animate`; returns the exit status (2 on bad input, message on stderr)."""
-    from mtb_mbs.animation import AnimationInputError, contact_sheet, export_animation
+    from mtb_mbs.report.animation import AnimationInputError, contact_sheet, export_animation
     try:
         out = export_animation(args.results_dir, args.output, t0=args.t0, t1=args.t1, scale=args.scale,
                                fps=args.fps, color_by=args.color_by, amplify=args.amplify)

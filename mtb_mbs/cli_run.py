@@ -24,7 +24,7 @@ def register(subparsers) -> argparse.ArgumentParser:
 
 def cmd_run(args) -> int:
     from mtb_mbs.model.params import ParameterError
-    from mtb_mbs.results import write_results
+    from mtb_mbs.report.results import write_results
     from mtb_mbs.model.scenario import load_scenario
     from mtb_mbs.mbs.simulate import SimulationDiverged, run
 
@@ -40,9 +40,9 @@ def cmd_run(args) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 3
     summary = write_results(out, res, plots=not args.no_plots)
-    if not args.no_animation and importlib.util.find_spec("mtb_mbs.animation") is not None:
+    if not args.no_animation and importlib.util.find_spec("mtb_mbs.report.animation") is not None:
         try:
-            from mtb_mbs.animation import export_animation
+            from mtb_mbs.report.animation import export_animation
 
             t0, t1 = animation_window(res.rows, summary)
             export_animation(out, out / "animation.html", t0, t1)
@@ -58,7 +58,7 @@ def cmd_run(args) -> int:
 def animation_window(rows, summary, length_s: float = 1.0) -> tuple[float, float]:
     """1 s around the largest brake-force oscillation inside the analysis window (else the last second)."""
     import numpy as np
-    from mtb_mbs.results import envelope
+    from mtb_mbs.report.results import envelope
 
     t = rows["t"]
     w0, w1 = summary.get("analysis_window_s", [float(t[0]), float(t[-1])])

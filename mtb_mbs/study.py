@@ -39,7 +39,7 @@ velocities (reduced models: ``mtb_mbs.stability.velocity_sweep`` and
 28 states incl. the fluxes, Hopf points at the sign changes of Re λ_crit
 between grid points refined by Brent's method), the frame mode and the attraction from
 ``mtb_mbs.model.derived``, and optionally ``mtb_mbs.mbs.simulate.run`` of a scenario
-with the variant's parameters (summary by ``mtb_mbs.results.summarize``).
+with the variant's parameters (summary by ``mtb_mbs.report.results.summarize``).
 Each result goes atomically to ``out_dir/variants/<name>-<params_hash>.json``
 as soon as it is finished; a rerun loads finished variants whose parameter
 hash and study settings match, and recomputes missing or damaged files.
@@ -475,7 +475,7 @@ def _full_sweep(study: Study, p: BrakeParams) -> dict:
 
 
 def _simulate(study: Study, variant: Variant) -> dict:
-    from mtb_mbs.results import summarize
+    from mtb_mbs.report.results import summarize
     from mtb_mbs.model.scenario import load_scenario
     from mtb_mbs.mbs.simulate import run
 
@@ -656,7 +656,7 @@ def run_study(study: Study | str | Path, out_dir: str | Path, *, progress: bool 
     """
     from tqdm import tqdm
 
-    from mtb_mbs.results import atomic_write_text, write_json
+    from mtb_mbs.report.results import atomic_write_text, write_json
 
     st = study if isinstance(study, Study) else load_study(study)
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
@@ -737,7 +737,7 @@ def write_plots(res: StudyResult) -> list[Path]:
     import matplotlib.pyplot as plt
     from matplotlib.colors import TwoSlopeNorm
 
-    from mtb_mbs.results import atomic_write_bytes
+    from mtb_mbs.report.results import atomic_write_bytes
 
     st = res.study
     ok = [r for r in res.variants if r.get("status") == "ok"]

@@ -12,7 +12,8 @@ import re
 import numpy as np
 import pytest
 
-from mtb_mbs import animation as anim
+from mtb_mbs.report import animation as anim
+from mtb_mbs.report.animation import scene
 
 
 F_OSC = 7.3          # Hz, synthetic vibration frequency
@@ -151,7 +152,7 @@ def test_static_offset_is_not_amplified_in_vibration_mode(tmp_path):
     np.savez(r / "timeseries.npz", **d)
     v = anim.build_animation(r, fps=20, amplify="vibration")
     p = anim.build_animation(r, fps=20, amplify="displacement")
-    X = anim._corner_positions(anim.load_results(r).frame)
+    X = scene._corner_positions(anim.load_results(r).frame)
     mean_v = v.poses.mean(axis=0)[:, 0] - X[:, 0]
     assert np.all(np.abs(mean_v - 1.2e-3) < 0.01 * 0.05)            # offset kept at true size
     mean_p = p.poses.mean(axis=0)[:, 0] - X[:, 0]
@@ -180,7 +181,7 @@ def test_beam_segments_follow_attachment_points(results):
     """Beam chains start and end at the (amplified, rigidly moved) attachment points on the magnets."""
     data = anim.build_animation(results, t0=0.0, t1=1.0, fps=20, scale=200.0)
     res = anim.load_results(results)
-    n = anim.N_SEG_DEFAULT
+    n = scene.N_SEG_DEFAULT
     for b in anim.beam_specs(res.frame):
         pos0, q0 = data.transforms[f"/meshcat/mtb/{b.name}/seg0"]
         posn, qn = data.transforms[f"/meshcat/mtb/{b.name}/seg{n - 1}"]
@@ -204,7 +205,7 @@ def test_beam_shape_rigid_motion_is_straight_and_clamped_slopes():
     a single yawing magnet bends the beam with end slope equal to its yaw, far end straight-clamped."""
     from mtb_mbs.model.params import load_params
     frame = load_params().frame
-    X = anim._corner_positions(frame)
+    X = scene._corner_positions(frame)
     th = 1e-4
     q = np.column_stack([-th * X[:, 1], th * X[:, 0], np.full(4, th)])   # linearized rigid rotation
     poses = anim.corner_world_poses(frame, q, 1.0)
@@ -241,7 +242,7 @@ def test_colours_follow_normal_force_and_stick_slip(results):
     ss = anim.build_animation(results, t0=0.0, t1=1.0, fps=30, scale=10.0, color_by="stick_slip")
     c = ss.colors["/meshcat/mtb/magnet3/element2"]
     v = np.abs(np.interp(ss.frame_times, res.t, res.v_rel[:, 2, 2, 0]))
-    stick = np.all(np.isclose(c, anim._STICK_RGB), axis=1)
+    stick = np.all(np.isclose(c, scene._STICK_RGB), axis=1)
     clear = np.abs(v - 2 * res.eps_v_m_per_s) > 0.05       # away from the threshold (nearest-sample rounding)
     np.testing.assert_array_equal(stick[clear], (v < 2 * res.eps_v_m_per_s)[clear])
     assert stick.any() and (~stick).any()

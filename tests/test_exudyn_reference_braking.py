@@ -4,7 +4,7 @@ import pytest
 
 from mtb_mbs.mbs.assembly import Drive, build_model
 from mtb_mbs.mbs.linearize import linearize
-from mtb_mbs.results import summarize
+from mtb_mbs.report.results import summarize
 from mtb_mbs.model.scenario import load_scenario
 from mtb_mbs.mbs.simulate import run
 

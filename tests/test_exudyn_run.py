@@ -9,7 +9,7 @@ import pytest
 
 from mtb_mbs import cli_run
 from mtb_mbs.model.params import params_from_dict, load_params, params_hash
-from mtb_mbs.results import NPZ_KEYS, atomic_write_bytes, csv_columns
+from mtb_mbs.report.results import NPZ_KEYS, atomic_write_bytes, csv_columns
 from mtb_mbs.model.scenario import SCENARIO_DIR, load_scenario
 from mtb_mbs.mbs.simulate import SimulationDiverged, run
 
@@ -161,8 +161,8 @@ def test_run_exports_animation_when_available(tmp_path):
     sc_file = _short(tmp_path, "reference_braking", duration_s=0.1, initial_velocity_kmh=30.0)
     out = tmp_path / "anim"
     assert _cli(["run", str(sc_file), "-o", str(out), "--quiet", "--no-plots"]) == 0
-    assert importlib.util.find_spec("mtb_mbs.animation") is not None     # in the tree: must be exported
-    from mtb_mbs.animation import read_animation_html
+    assert importlib.util.find_spec("mtb_mbs.report.animation") is not None     # in the tree: must be exported
+    from mtb_mbs.report.animation import read_animation_html
     meta = read_animation_html(out / "animation.html")["meta"]
     # the animation covers the simulated 0.1 s (frames inside the run, in order)
     assert meta["n_frames"] >= 2 and 0.0 <= meta["frame_time_first"] < meta["frame_time_last"] <= 0.1 + 1e-9
