@@ -1,6 +1,6 @@
 """`mtb-mbs study STUDY.toml [-o DIR] [--json] [--force] [-j N]`: design-variant study
 (linear stability of every variant over velocity, optional time simulation),
-resumable; prints one row per variant (see mtb_mbs.study).
+resumable; prints one row per variant (see mtb_mbs.studies).
 """
 from __future__ import annotations
 
@@ -57,7 +57,7 @@ def table(res) -> str:
 
 
 def cmd_study(args) -> int:
-    from mtb_mbs.study import load_study, run_study
+    from mtb_mbs.studies import load_study, run_study
 
     from mtb_mbs.model.params import ParameterError
 

@@ -1,4 +1,4 @@
-"""Design-variant studies (mtb_mbs.study, `mtb-mbs study`): physics of the
+"""Design-variant studies (mtb_mbs.studies, `mtb-mbs study`): physics of the
 variants, resume after interruption, outputs and validation of study files."""
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mtb_mbs import study as S
+from mtb_mbs import studies as S
+from mtb_mbs.studies import runner
 from mtb_mbs.model.params import ParameterError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -152,13 +153,13 @@ def test_resume_recomputes_only_missing_and_damaged_variants(tmp_path, monkeypat
     p.write_text(text[: len(text) // 2])                     # a half-written file
 
     calls = []
-    orig = S._compute_variant
+    orig = runner._compute_variant
 
     def counting(study, variant):
         calls.append(variant.name)
         return orig(study, variant)
 
-    monkeypatch.setattr(S, "_compute_variant", counting)
+    monkeypatch.setattr(runner, "_compute_variant", counting)
     second = S.run_study(st, out, progress=False)
     assert sorted(calls) == sorted([deleted.name, damaged.name])
     assert sorted(second.loaded) == sorted([st.variants[0].name, st.variants[3].name])
@@ -189,7 +190,7 @@ def test_parallel_jobs_give_the_same_results(tmp_path):
 def test_interrupted_run_keeps_finished_variants(tmp_path, monkeypatch):
     path = write(tmp_path, RESUME)
     out = tmp_path / "out"
-    orig = S._compute_variant
+    orig = runner._compute_variant
     calls = []
 
     def interrupt_third(study, variant):
@@ -198,32 +199,32 @@ def test_interrupted_run_keeps_finished_variants(tmp_path, monkeypatch):
             raise KeyboardInterrupt
         return orig(study, variant)
 
-    monkeypatch.setattr(S, "_compute_variant", interrupt_third)
+    monkeypatch.setattr(runner, "_compute_variant", interrupt_third)
     with pytest.raises(KeyboardInterrupt):
         S.run_study(S.load_study(path), out, progress=False)
     files = sorted((out / "variants").iterdir())
     assert len(files) == 2 and all(not f.name.startswith(".") for f in files)   # no temp files
     calls.clear()
-    monkeypatch.setattr(S, "_compute_variant", lambda st, v: (calls.append(v.name), orig(st, v))[1])
+    monkeypatch.setattr(runner, "_compute_variant", lambda st, v: (calls.append(v.name), orig(st, v))[1])
     res = S.run_study(S.load_study(path), out, progress=False)
     assert len(calls) == 2 and len(res.loaded) == 2
 
 
 def test_failed_variant_is_reported_not_fatal(tmp_path, monkeypatch):
-    orig = S._reduced_sweep
+    orig = runner._reduced_sweep
 
     def fail_some(study, p):
         if p.damping.modal_damping_ratio == 0.004:
             raise RuntimeError("quasi-steady state not found")
         return orig(study, p)
 
-    monkeypatch.setattr(S, "_reduced_sweep", fail_some)
+    monkeypatch.setattr(runner, "_reduced_sweep", fail_some)
     res = run(tmp_path, RESUME)
     bad = [r for r in res.rows if r["status"] != "ok"]
     assert len(bad) == 1 and "quasi-steady state not found" in bad[0]["error"]
     assert bad[0]["frame_mode_hz"] > 0                       # the derived data are still there
     assert (tmp_path / "out" / "stability_map.png").exists()
-    monkeypatch.setattr(S, "_reduced_sweep", orig)           # a rerun retries the failed variant only
+    monkeypatch.setattr(runner, "_reduced_sweep", orig)           # a rerun retries the failed variant only
     again = S.run_study(res.study, tmp_path / "out", progress=False)
     assert again.computed == [bad[0]["name"]] and all(r["status"] == "ok" for r in again.rows)
 
@@ -354,7 +355,7 @@ def test_simulation_per_variant(tmp_path):
      """, "malformed TOML"),
 ])
 def test_bad_study_files_name_file_and_key(tmp_path, monkeypatch, body, key):
-    monkeypatch.setattr(S, "_compute_variant", lambda *a: pytest.fail("ran before validation"))
+    monkeypatch.setattr(runner, "_compute_variant", lambda *a: pytest.fail("ran before validation"))
     path = write(tmp_path, body, name="bad_study.toml")
     with pytest.raises(ParameterError) as ei:
         S.run_study(path, tmp_path / "out", progress=False)

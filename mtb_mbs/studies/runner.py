@@ -1,0 +1,284 @@
+"""Running a study: per variant linear stability (and optionally a time
+simulation), atomic per-variant result files and resume.
+
+Per variant (``run_study``): quasi-steady states and eigenvalues over the
+velocities (reduced models: ``mtb_mbs.stability.velocity_sweep`` and
+``find_hopf_points`` (Brent-refined); full model: ``mtb_mbs.mbs.linearize.velocity_sweep``,
+28 states incl. the fluxes, Hopf points at the sign changes of Re λ_crit
+between grid points refined by Brent's method), the frame mode and the attraction from
+``mtb_mbs.model.derived``, and optionally ``mtb_mbs.mbs.simulate.run`` of a scenario
+with the variant's parameters (summary by ``mtb_mbs.report.results.summarize``).
+Each result goes atomically to ``out_dir/variants/<name>-<params_hash>.json``
+as soon as it is finished; a rerun loads finished variants whose parameter
+hash and study settings match, and recomputes missing or damaged files.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mtb_mbs.model.params import BrakeParams, ParameterError
+from mtb_mbs.studies.spec import FORMAT, HOPF_TOL_KMH, KMH, Study, Variant, load_study
+from mtb_mbs.studies.summary import StudyResult, _csv_text, summary_row, write_plots
+# ---------------------------------------------------------------------------
+# per-variant computation
+
+
+def unstable_ranges(v_kmh, re) -> list[list[float]]:
+    """Velocity intervals [v_low, v_high] (km/h) with Re λ > 0; ends interpolated linearly."""
+    v = np.asarray(v_kmh, float)
+    r = np.asarray(re, float)
+    order = np.argsort(v)
+    v, r = v[order], r[order]
+    out = []
+    start = None
+    for j in range(len(v)):
+        if r[j] > 0 and start is None:
+            start = v[0] if j == 0 else v[j - 1] + (v[j] - v[j - 1]) * (-r[j - 1]) / (r[j] - r[j - 1])
+        if r[j] <= 0 and start is not None:
+            end = v[j - 1] + (v[j] - v[j - 1]) * (-r[j - 1]) / (r[j] - r[j - 1])
+            out.append([float(start), float(end)])
+            start = None
+    if start is not None:
+        out.append([float(start), float(v[-1])])
+    return out
+
+
+def _interp_hopf(v_kmh, crit_re, crit_f) -> list[dict]:
+    """Sign changes of Re λ_crit along a descending velocity grid, linearly interpolated."""
+    pts = []
+    for j in range(len(v_kmh) - 1):
+        a, b = crit_re[j], crit_re[j + 1]
+        if not (np.isfinite(a) and np.isfinite(b)) or a == 0 or np.sign(a) == np.sign(b):
+            continue
+        s = a / (a - b)
+        pts.append({"v_kmh": float(v_kmh[j] + s * (v_kmh[j + 1] - v_kmh[j])),
+                    "freq_hz": float(crit_f[j] + s * (crit_f[j + 1] - crit_f[j])),
+                    "kind": "loss" if a < 0 < b else "regain", "_j": j})
+    return pts
+
+
+def _reduced_sweep(study: Study, p: BrakeParams) -> dict:
+    from mtb_mbs.reduced import make_model
+    from mtb_mbs.stability import find_hopf_points, velocity_sweep
+
+    opts = dict(study.model_options)
+    if study.model in ("frame", "corner"):     # the parameter set decides (friction.lateral)
+        opts["lateral_friction"] = bool(p.friction.lateral)
+    model = make_model(study.model, p, **opts)
+    v = np.asarray(study.velocities_kmh) * KMH
+    sw = velocity_sweep(model, v)
+    hopf = find_hopf_points(model, sw) if len(v) > 1 else []
+    if model.flux_index is None:       # frame: four fluxes, mean per magnet
+        flux = np.abs(sw.x0[:, 8:12]).mean(axis=1)
+    else:
+        flux = np.abs(sw.x0[:, model.flux_index])
+    return {"max_real": sw.max_real, "freq_hz": sw.freq_hz, "crit_real": sw.crit_real,
+            "crit_freq_hz": sw.crit_freq_hz, "steady_flux_Wb": flux,
+            "hopf": [h.as_dict() for h in hopf], "eigvals": np.asarray(sw.eigvals)}
+
+
+def _full_sweep(study: Study, p: BrakeParams) -> dict:
+    from scipy.optimize import brentq
+
+    from mtb_mbs.mbs import linearize as lin
+    from mtb_mbs.mbs.assembly import Drive, build_model
+
+    v = np.asarray(study.velocities_kmh) * KMH
+    model = build_model(p, Drive(v0_m_s=float(v[0]), u_on_V=float(p.supply.u_B_V)))
+    ls = lin.velocity_sweep(model, v, float(p.supply.u_B_V))
+    ev0 = np.array([l.eigenvalues[0] for l in ls])
+    crit = np.array([l.critical for l in ls])
+    out = {"max_real": ev0.real, "freq_hz": np.abs(ev0.imag) / (2 * np.pi), "crit_real": crit.real,
+           "crit_freq_hz": np.array([l.critical_frequency_hz for l in ls]),
+           "steady_flux_Wb": np.array([np.abs(l.x0[24:28]).mean() for l in ls]),
+           "eigvals": np.array([l.eigenvalues for l in ls])}
+    out["hopf"] = _interp_hopf(np.asarray(study.velocities_kmh), out["crit_real"], out["crit_freq_hz"])
+    u = float(p.supply.u_B_V)
+    for h in out["hopf"]:       # refine by Brent's method, as stability.find_hopf_points does
+        j = h.pop("_j")
+        g = lambda vv: lin.linearize(model, vv, u, ls[j].x0).critical.real  # noqa: E731
+        try:
+            vh = brentq(g, v[j + 1], v[j], xtol=0.2 * HOPF_TOL_KMH * KMH)
+            lh = lin.linearize(model, vh, u, ls[j].x0)
+        except (RuntimeError, ValueError):
+            continue                # keep the interpolated point
+        h.update(v_kmh=float(vh / KMH), freq_hz=float(lh.critical_frequency_hz))
+    return out
+
+
+def _simulate(study: Study, variant: Variant) -> dict:
+    from mtb_mbs.report.results import summarize
+    from mtb_mbs.model.scenario import load_scenario
+    from mtb_mbs.mbs.simulate import run
+
+    sc = load_scenario(study.simulation_of(variant))
+    sc = dataclasses.replace(sc, params=variant.params, name=f"{sc.name}[{variant.name}]",
+                             params_overrides={**study.base_overrides, **variant.overrides})
+    t0 = time.perf_counter()
+    res = run(sc, progress=False)
+    s = summarize(res, res.rows)
+    keys = ("dominant_frequency_hz", "max_corner_yaw_amplitude_rad", "vibrations_grow",
+            "vibration_onset_velocity_kmh", "pad_force_max_oscillation_amplitude_N", "real_time_factor",
+            "linearly_unstable_velocities_kmh")
+    out = {k: s.get(k) for k in keys}
+    out["scenario"] = sc.name
+    out["wall_s"] = time.perf_counter() - t0
+    return out
+
+
+def frame_pair(eigvals, f_mode_hz: float):
+    """Per velocity the eigenvalue (Im > 0) nearest in frequency to the frame mode:
+    (Re [1/s], f [Hz]) arrays; tracks the 28 Hz pair when another pair is critical."""
+    re, fr = [], []
+    for row in np.atleast_2d(eigvals):
+        osc = row[row.imag > 1e-6]
+        if osc.size == 0:
+            re.append(np.nan); fr.append(np.nan)
+            continue
+        f = osc.imag / (2 * np.pi)
+        k = int(np.argmin(np.abs(f - f_mode_hz)))
+        re.append(float(osc[k].real)); fr.append(float(f[k]))
+    return np.array(re), np.array(fr)
+
+
+def _nan_to_none(a) -> list:
+    return [None if not np.isfinite(x) else float(x) for x in np.asarray(a, float)]
+
+
+def _compute_variant(study: Study, variant: Variant) -> dict:
+    """All results of one variant as a JSON-able dict (see run_study)."""
+    from mtb_mbs.model.derived import derived
+
+    t0 = time.perf_counter()
+    p = variant.params
+    d = derived(p)
+    res: dict[str, Any] = {
+        "format": FORMAT, "name": variant.name, "overrides": variant.overrides,
+        "params_hash": variant.params_hash, "settings_hash": study.settings_hash(variant),
+        "model": study.model,
+        "frame_mode_hz": float(d["second_asymmetric_mode_hz"]),
+        "attraction_per_magnet_kN": float(np.mean(d["attraction_per_magnet_kN"])),
+        "flux_drop_100kmh": float(d["flux_drop_100kmh"]),
+        "v_kmh": list(study.velocities_kmh),
+    }
+    try:
+        sw = _full_sweep(study, p) if study.model == "full" else _reduced_sweep(study, p)
+    except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
+        # a failed steady state is a result of this variant, not of the study
+        res.update({"status": "error", "error": f"{type(exc).__name__}: {exc}"})
+        sw = None
+    if sw is not None:
+        mr = np.asarray(sw["max_real"], float)
+        j = int(np.nanargmax(mr))
+        res.update({
+            "status": "ok",
+            "max_real": _nan_to_none(mr), "freq_hz": _nan_to_none(sw["freq_hz"]),
+            "crit_real": _nan_to_none(sw["crit_real"]), "crit_freq_hz": _nan_to_none(sw["crit_freq_hz"]),
+            "steady_flux_Wb": _nan_to_none(sw["steady_flux_Wb"]),
+            "hopf": sw["hopf"],
+            "max_real_overall": float(mr[j]), "v_at_max_real_kmh": float(study.velocities_kmh[j]),
+            "freq_at_max_real_hz": float(sw["freq_hz"][j]),
+            "unstable_ranges_kmh": unstable_ranges(study.velocities_kmh, mr),
+        })
+        fre, ffr = frame_pair(sw["eigvals"], res["frame_mode_hz"])
+        fh = _interp_hopf(np.asarray(study.velocities_kmh), fre, ffr)
+        for h in fh:
+            h.pop("_j")
+        res.update({"frame_pair_real": _nan_to_none(fre), "frame_pair_freq_hz": _nan_to_none(ffr),
+                    "frame_pair_hopf": fh})
+        top = np.asarray(sw["eigvals"])[:, :8]
+        res["eigenvalues_top8"] = [[[float(z.real), float(z.imag)] for z in row] for row in top]
+    if study.simulation_of(variant) is not None and res["status"] == "ok":
+        res["simulation"] = _simulate(study, variant)
+    res["wall_s"] = time.perf_counter() - t0
+    res["complete"] = True
+    return res
+
+
+def _load_variant(path: Path, study: Study, variant: Variant) -> dict | None:
+    """A finished result file of this variant, or None (missing, damaged or stale)."""
+    settings_hash = study.settings_hash(variant)
+    try:
+        r = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return None
+    ok = (isinstance(r, dict) and r.get("complete") is True and r.get("format") == FORMAT
+          and r.get("params_hash") == variant.params_hash and r.get("settings_hash") == settings_hash
+          and r.get("name") == variant.name and r.get("status") == "ok"   # failed ones are retried
+          and isinstance(r.get("max_real"), list))
+    return r if ok else None
+
+def run_study(study: Study | str | Path, out_dir: str | Path, *, progress: bool = True,
+              force: bool = False, plots: bool = True, jobs: int = 1) -> StudyResult:
+    """Compute every variant (or load its finished result), then write the summary and plots.
+
+    out_dir/variants/<name>-<params_hash>.json per variant (atomic, written as
+    soon as the variant is done), out_dir/summary.csv, summary.json and PNGs.
+    ``force`` recomputes every variant; ``jobs`` > 1 computes variants in that
+    many worker processes.
+    """
+    from tqdm import tqdm
+
+    from mtb_mbs.report.results import atomic_write_text, write_json
+
+    st = study if isinstance(study, Study) else load_study(study)
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ParameterError(f"jobs = {jobs!r}: must be an integer >= 1")
+    out = Path(out_dir)
+    vdir = out / "variants"
+    vdir.mkdir(parents=True, exist_ok=True)
+    sh = st.settings_hash()
+    t0 = time.perf_counter()
+    done: dict[str, dict] = {}
+    computed, loaded, todo = [], [], []
+    for var in st.variants:
+        r = None if force else _load_variant(vdir / f"{var.file_stem}.json", st, var)
+        if r is None:
+            todo.append(var)
+        else:
+            done[var.name] = r
+            loaded.append(var.name)
+    bar = tqdm(total=len(st.variants), initial=len(loaded), desc=f"study {st.name}", unit="variant",
+               disable=not progress)
+
+    def finish(var, r):
+        atomic_write_text(vdir / f"{var.file_stem}.json", json.dumps(r, indent=1, default=str) + "\n")
+        done[var.name] = r
+        computed.append(var.name)
+        bar.set_postfix_str(var.name, refresh=False)
+        bar.update(1)
+
+    if jobs == 1 or len(todo) <= 1:
+        for var in todo:
+            finish(var, _compute_variant(st, var))
+    else:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        with ProcessPoolExecutor(max_workers=min(jobs, len(todo))) as pool:
+            futs = {pool.submit(_compute_variant, st, var): var for var in todo}
+            for fut in as_completed(futs):
+                finish(futs[fut], fut.result())
+    bar.close()
+    results = [done[v.name] for v in st.variants]
+    rows = [summary_row(st, r) for r in results]
+    res = StudyResult(study=st, out_dir=out, variants=results, computed=computed, loaded=loaded,
+                      rows=rows, wall_s=time.perf_counter() - t0)
+    files = [out / "summary.csv", out / "summary.json"]
+    if plots:
+        files += write_plots(res)
+    atomic_write_text(out / "summary.csv", _csv_text(rows))
+    write_json(out / "summary.json", {
+        "study": {"name": st.name, "path": st.path, "description": st.description, **st.settings(),
+                  "base_scenario": st.base_scenario, "base_overrides": st.base_overrides,
+                  "varied_keys": st.varied_keys, "grid": st.grid, "settings_hash": sh,
+                  "notes": list(st.notes)},
+        "variants": rows, "computed": computed, "loaded": loaded,
+        "files": [str(f) for f in files], "wall_s": res.wall_s})
+    res.files = files
+    return res

@@ -1,0 +1,373 @@
+"""Design-variant studies: linear stability (and optionally a time simulation)
+of many parameter variants over a velocity range, resumable, with a summary.
+
+A study file (TOML)::
+
+    [study]
+    name = "beam_stiffness"
+    description = "..."
+    model = "frame"                 # "minimal" | "frame" | "corner" | "full" (Exudyn, flux states)
+    velocities_kmh = {from = 150.0, to = 1.0, n = 60}   # or a list [100.0, 50.0, ...]
+    base_scenario = "critical_braking"                 # optional: its [params] are the base
+    simulate = "critical_braking"                      # optional: time simulation per variant
+    model_options = {motional_eddy = true}             # optional: passed to reduced.make_model
+                                    # (friction.lateral of the parameters sets lateral_friction)
+
+    [params]                        # overrides of the base, dotted keys
+    damping.modal_damping_ratio = 0.005
+
+    [[variant]]                     # either a list of variants ...
+    name = "stiff"
+    frame.track_rod.I_m4 = 5.0e-7
+    simulate = false                # optional per variant: a scenario, or false (none)
+
+    [grid]                          # ... or a cartesian product of lists per dotted key
+    frame.track_rod.I_m4 = [1.5e-7, 2.82e-7, 5.0e-7]
+    elements.n_e = [3, 5, 7, 9]
+
+A simulated scenario keeps its manoeuvre and solver but runs with the
+variant's parameters (base + overrides), not with its own [params]: set
+``base_scenario`` to the same scenario to keep its assumptions.
+
+Every variant's parameters are validated by ``mtb_mbs.model.params.params_from_dict``
+(the owners' ranges) BEFORE anything runs; bad input raises ParameterError
+naming the study file and the key.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from mtb_mbs.model.params import (BrakeParams, ParameterError, params_from_dict, params_hash,
+                            read_toml)
+
+KMH = 1.0 / 3.6
+MODELS = ("minimal", "frame", "corner", "full")
+STUDY_KEYS = ("name", "description", "model", "velocities_kmh", "base_scenario", "simulate",
+              "model_options")
+TOP_KEYS = ("study", "params", "variant", "grid")
+FORMAT = 2                      # version of the variant result files
+V_MAX_KMH = 400.0
+N_V_MAX = 2000
+HOPF_TOL_KMH = 0.01             # Hopf points of the full model refined to this (Brent)
+
+
+# ---------------------------------------------------------------------------
+# study definition
+
+
+@dataclass(frozen=True)
+class Variant:
+    name: str
+    overrides: dict            # dotted key -> value (relative to the study's base)
+    params: BrakeParams
+    params_hash: str
+    simulate: str | bool | None = None   # scenario path, False (no simulation) or None (the study's)
+
+    @property
+    def file_stem(self) -> str:
+        return f"{safe_name(self.name)}-{self.params_hash}"
+
+
+@dataclass(frozen=True)
+class Study:
+    name: str
+    path: str
+    description: str
+    model: str
+    model_options: dict
+    velocities_kmh: tuple      # descending (braking direction)
+    base_scenario: str | None
+    simulate: str | None       # scenario path (resolved) or None
+    base_params: BrakeParams
+    base_overrides: dict
+    variants: tuple            # of Variant
+    grid: dict = field(default_factory=dict)   # dotted key -> list of values ({} for [[variant]])
+    notes: tuple = ()          # warnings about the study (e.g. a varied key the model ignores)
+
+    @property
+    def varied_keys(self) -> list[str]:
+        if self.grid:
+            return list(self.grid)
+        keys: list[str] = []
+        for v in self.variants:
+            keys += [k for k in v.overrides if k not in keys]
+        return keys
+
+    def simulation_of(self, variant: Variant | None) -> str | None:
+        """Scenario path simulated for this variant (its own `simulate` key, else the study's)."""
+        if variant is not None and variant.simulate is not None:
+            return variant.simulate or None
+        return self.simulate
+
+    @property
+    def any_simulation(self) -> bool:
+        return any(self.simulation_of(v) for v in self.variants)
+
+    def settings(self, variant: Variant | None = None) -> dict:
+        """Everything besides the parameters that determines a variant's result."""
+        path = self.simulation_of(variant)
+        return {"format": FORMAT, "model": self.model, "model_options": dict(self.model_options),
+                "velocities_kmh": [float(v) for v in self.velocities_kmh],
+                "simulate": None if path is None else _scenario_settings(path)}
+
+    def settings_hash(self, variant: Variant | None = None) -> str:
+        text = json.dumps(self.settings(variant), sort_keys=True, default=str)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _scenario_settings(path: str) -> dict:
+    """The parts of a scenario that enter a simulation (its [params] are replaced by the variant's)."""
+    from mtb_mbs.model.scenario import load_scenario
+
+    sc = load_scenario(path)
+    return {"manoeuvre": dataclasses.asdict(sc.manoeuvre), "solver": dataclasses.asdict(sc.solver),
+            "model": dataclasses.asdict(sc.model), "name": sc.name}
+
+
+def safe_name(name: str) -> str:
+    """File-system safe variant name."""
+    return re.sub(r"[^A-Za-z0-9._=+-]+", "_", name).strip("_") or "variant"
+
+
+def _flatten(table: Mapping, prefix: str = "") -> dict:
+    """{"frame": {"track_rod": {"I_m4": 1}}} -> {"frame.track_rod.I_m4": 1} (friction.custom stays a table)."""
+    out = {}
+    for k, v in table.items():
+        key = f"{prefix}.{k}" if prefix else str(k)
+        if isinstance(v, Mapping) and k != "custom":
+            out.update(_flatten(v, key))
+        else:
+            out[key] = v
+    return out
+
+
+def _fmt_value(v) -> str:
+    if isinstance(v, float):
+        return f"{v:g}"
+    return str(v)
+
+
+def _short_keys(keys: list[str]) -> dict:
+    """Shortest unique dotted suffix of every key (for grid variant names)."""
+    out = {}
+    for k in keys:
+        parts = k.split(".")
+        for n in range(1, len(parts) + 1):
+            suf = ".".join(parts[-n:])
+            if sum(1 for o in keys if o == suf or o.endswith("." + suf)) == 1:
+                out[k] = suf
+                break
+        else:
+            out[k] = k
+    return out
+
+
+def _resolve_scenario(value, key: str, src: str, folder: Path) -> str:
+    from mtb_mbs.model.scenario import resolve_path
+
+    if not isinstance(value, str) or not value:
+        raise ParameterError(f"{src}: study.{key} = {value!r}: must be a scenario name or file path")
+    cand = folder / value
+    if cand.is_file():
+        return str(cand)
+    try:
+        return str(resolve_path(value))
+    except ParameterError as exc:
+        raise ParameterError(f"{src}: study.{key} = {value!r}: {exc}") from None
+
+
+def _velocities(value, src: str) -> tuple:
+    where = f"{src}: study.velocities_kmh"
+    if isinstance(value, Mapping):
+        unknown = set(value) - {"from", "to", "n"}
+        if unknown or set(value) != {"from", "to", "n"}:
+            raise ParameterError(f"{where} = {dict(value)!r}: must be a table with exactly the keys "
+                                 "from, to, n (or a list of velocities)")
+        for k in ("from", "to"):
+            x = value[k]
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not (0 < x <= V_MAX_KMH):
+                raise ParameterError(f"{where}.{k} = {x!r}: must be a number in (0, {V_MAX_KMH:g}] km/h")
+        n = value["n"]
+        if isinstance(n, bool) or not isinstance(n, int) or not (2 <= n <= N_V_MAX):
+            raise ParameterError(f"{where}.n = {n!r}: must be an integer in [2, {N_V_MAX}]")
+        if value["from"] == value["to"]:
+            raise ParameterError(f"{where}: from = to = {value['from']!r}: the range is empty")
+        v = np.linspace(float(value["from"]), float(value["to"]), n)
+    elif isinstance(value, list):
+        if not value or len(value) > N_V_MAX:
+            raise ParameterError(f"{where}: the list must hold 1 to {N_V_MAX} velocities")
+        for x in value:
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not (0 < x <= V_MAX_KMH):
+                raise ParameterError(f"{where}: element {x!r} must be a number in (0, {V_MAX_KMH:g}] km/h")
+        v = np.unique(np.asarray(value, float))
+    else:
+        raise ParameterError(f"{where} = {value!r}: must be a table {{from, to, n}} or a list of km/h")
+    return tuple(float(x) for x in sorted(v, reverse=True))
+
+
+def _check_model_options(model: str, opts, base: BrakeParams, src: str) -> dict:
+    if not isinstance(opts, Mapping):
+        raise ParameterError(f"{src}: study.model_options = {opts!r}: must be a table")
+    opts = dict(opts)
+    if model == "full":
+        if opts:
+            raise ParameterError(f"{src}: study.model_options: the full model takes no options "
+                                 "(use [params] friction.lateral etc.)")
+        return opts
+    if "lateral_friction" in opts:
+        raise ParameterError(f"{src}: study.model_options.lateral_friction: set the parameter "
+                             "friction.lateral in [params] or a variant instead")
+    for k, v in opts.items():
+        if not isinstance(v, (bool, int, float)):
+            raise ParameterError(f"{src}: study.model_options.{k} = {v!r}: must be true/false or a number")
+    from mtb_mbs.reduced import ModelError, make_model
+
+    try:
+        make_model(model, base, **opts)
+    except ModelError as exc:
+        raise ParameterError(f"{src}: study.model_options: {exc}") from None
+    return opts
+
+
+def study_from_dict(table: Mapping, source: str = "study", folder: Path | None = None) -> Study:
+    """Validate a study table (see module docstring); every variant is resolved here."""
+    src = source
+    folder = Path(".") if folder is None else Path(folder)
+    for k in table:
+        if k not in TOP_KEYS:
+            raise ParameterError(f"{src}: unknown top-level key '{k}'; allowed: {', '.join(TOP_KEYS)}")
+    st = table.get("study")
+    if not isinstance(st, Mapping):
+        raise ParameterError(f"{src}: missing [study] table (keys: {', '.join(STUDY_KEYS)})")
+    for k in st:
+        if k not in STUDY_KEYS:
+            raise ParameterError(f"{src}: unknown key 'study.{k}'; allowed: {', '.join(STUDY_KEYS)}")
+    name = st.get("name", Path(source).stem)
+    desc = st.get("description", "")
+    for k, v in (("name", name), ("description", desc)):
+        if not isinstance(v, str):
+            raise ParameterError(f"{src}: study.{k} = {v!r}: must be a string")
+    model = st.get("model", "frame")
+    if model not in MODELS:
+        raise ParameterError(f"{src}: study.model = {model!r}: must be one of {', '.join(MODELS)}")
+    if "velocities_kmh" not in st:
+        raise ParameterError(f"{src}: study.velocities_kmh is required ({{from, to, n}} or a list)")
+    vel = _velocities(st["velocities_kmh"], src)
+
+    base_scn = None
+    base = BrakeParams()
+    if "base_scenario" in st:
+        from mtb_mbs.model.scenario import load_scenario
+
+        base_scn = _resolve_scenario(st["base_scenario"], "base_scenario", src, folder)
+        base = load_scenario(base_scn).params
+    sim = None
+    if "simulate" in st:
+        from mtb_mbs.model.scenario import load_scenario
+
+        sim = _resolve_scenario(st["simulate"], "simulate", src, folder)
+        load_scenario(sim)  # validate now
+    base_over = table.get("params", {})
+    if not isinstance(base_over, Mapping):
+        raise ParameterError(f"{src}: [params] must be a table of parameter overrides")
+    base_over = _flatten(base_over)
+    base = params_from_dict(base_over, source=f"{src}: [params]", base=base)
+    opts = _check_model_options(model, st.get("model_options", {}), base, src)
+
+    has_var, has_grid = "variant" in table, "grid" in table
+    if has_var == has_grid:
+        raise ParameterError(f"{src}: give either [[variant]] tables or a [grid] table (exactly one)")
+    from mtb_mbs.model.scenario import load_scenario
+
+    raw: list[tuple[str, dict]] = []
+    var_sim: dict = {}
+    grid: dict = {}
+    if has_var:
+        vl = table["variant"]
+        if not isinstance(vl, list) or not vl or not all(isinstance(x, Mapping) for x in vl):
+            raise ParameterError(f"{src}: 'variant' must be an array of tables ([[variant]])")
+        for i, vt in enumerate(vl):
+            vt = dict(vt)
+            vname = vt.pop("name", None)
+            if not isinstance(vname, str) or not vname.strip():
+                raise ParameterError(f"{src}: variant #{i + 1}: key 'name' (a non-empty string) is required")
+            if "simulate" in vt:
+                vs = vt.pop("simulate")
+                if vs is False:
+                    var_sim[vname] = False
+                elif vs is True:
+                    raise ParameterError(f"{src}: variant '{vname}': key 'simulate' = true: give a scenario "
+                                         "name or file (or false for no simulation)")
+                else:
+                    var_sim[vname] = _resolve_scenario(vs, "simulate", f"{src}: variant '{vname}'", folder)
+                    load_scenario(var_sim[vname])
+            raw.append((vname, _flatten(vt)))
+    else:
+        g = table["grid"]
+        if not isinstance(g, Mapping) or not g:
+            raise ParameterError(f"{src}: [grid] must be a non-empty table of lists per dotted key")
+        grid = _flatten(g)
+        for k, vals in grid.items():
+            if not isinstance(vals, list) or not vals:
+                raise ParameterError(f"{src}: grid key '{k}' = {vals!r}: must be a non-empty list of values")
+        short = _short_keys(list(grid))
+        for combo in itertools.product(*grid.values()):
+            ov = dict(zip(grid, combo))
+            raw.append(("_".join(f"{short[k]}={_fmt_value(v)}" for k, v in ov.items()), ov))
+    names = [n for n, _ in raw]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ParameterError(f"{src}: duplicate variant name(s): {', '.join(dup)}")
+    stems = [safe_name(n) for n in names]
+    if len(set(stems)) != len(stems):
+        raise ParameterError(f"{src}: variant names collide after making them file-safe: {', '.join(names)}")
+    variants = []
+    for vname, ov in raw:
+        p = params_from_dict(ov, source=f"{src}: variant '{vname}'", base=base)
+        variants.append(Variant(name=vname, overrides=ov, params=p, params_hash=params_hash(p),
+                                simulate=var_sim.get(vname)))
+    st = Study(name=name, path=str(source), description=desc, model=model, model_options=opts,
+               velocities_kmh=vel, base_scenario=base_scn, simulate=sim, base_params=base,
+               base_overrides=base_over, variants=tuple(variants), grid=grid)
+    return dataclasses.replace(st, notes=tuple(_notes(st)))
+
+
+_MOTIONAL_KEYS = ("magnet.Rv_inf_per_H", "magnet.v_e_m_per_s", "magnet.lead_decay")
+
+
+def _notes(st: Study) -> list[str]:
+    """Varied keys that the chosen model does not see (its linear analysis ignores them)."""
+    notes = []
+    keys = st.varied_keys
+    if st.model in ("minimal", "frame") and not st.model_options.get("motional_eddy", False):
+        for k in keys:
+            if k in _MOTIONAL_KEYS:
+                notes.append(f"{k} is varied but the {st.model} model has no motional eddy MMF "
+                             "(set model_options = {motional_eddy = true}, or use model 'corner'/'full')")
+    if st.model == "minimal" and "friction.lateral" in keys:
+        notes.append("friction.lateral is varied but the minimal model has x friction only")
+    if st.model in ("minimal", "frame", "corner"):
+        for k in keys:
+            if k.startswith("elements.") and st.model != "corner":
+                notes.append(f"{k} is varied: the {st.model} model condenses all elements into one "
+                             "contact point (only attraction, areas and the pivot change)")
+                break
+    return notes
+
+
+def load_study(path: str | Path) -> Study:
+    """Read and validate a study TOML file (ParameterError naming the file and the key)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ParameterError(f"{path}: no such study file (see studies/*.toml)")
+    table = read_toml(path)
+    return study_from_dict(table, source=str(path), folder=path.parent)
