@@ -25,8 +25,8 @@ def register(subparsers) -> None:
 
 
 def cmd_validate(args) -> int:
-    from mtb_mbs.validation import (_json, format_chain, format_table, run_validation,
-                                    write_report)
+    from mtb_mbs.validation import format_chain, format_table, run_validation, write_report
+    from mtb_mbs.validation.report import _json
 
     rep = run_validation(quick=args.quick, progress=not args.no_progress,
                          cycle=False if args.no_cycle else None)

@@ -13,6 +13,7 @@ import pytest
 
 from mtb_mbs.mbs.reduced_configs import ConfigError, ExudynReduced, config_from_reduced, exudyn_of
 from mtb_mbs.reduced import make_model
+from mtb_mbs.stability.hopf import velocity_grid_kmh
 from mtb_mbs.stability.steady import VelocityError
 from mtb_mbs import validation as V
 
@@ -55,7 +56,7 @@ def test_steady_states_and_eigenvalues(variant):
 @pytest.mark.parametrize("variant", V.HOPF_VARIANTS[:2], ids=lambda v: v.name)
 def test_hopf_points_agree(variant):
     data = V.CaseData(variant.name)
-    checks = V.compare_hopf(variant, V.velocity_grid_kmh(40.0, 1.0, 14), data=data)
+    checks = V.compare_hopf(variant, velocity_grid_kmh(40.0, 1.0, 14), data=data)
     bad = [c for c in checks if not c.passed]
     assert not bad, V.format_table(bad)
     # the stated variant has an unstable window bounded by a loss and a regain point
@@ -104,7 +105,7 @@ def test_chain_ends_in_the_full_model_and_lateral_friction_damps():
     lateral friction the full model is unstable at 10 km/h, lateral friction
     damps the frame mode the more the lower the velocity (∝ μF_N/v)."""
     res, steps, fm = V.run_chain({V.ZETA: 0.003}, velocities_kmh=(3.0, 10.0, 35.0),
-                                 grid_kmh=V.velocity_grid_kmh(40.0, 2.0, 8), label="test")
+                                 grid_kmh=velocity_grid_kmh(40.0, 2.0, 8), label="test")
     bad = [c for c in res.checks if not c.passed]
     assert not bad, V.format_table(bad)
     rows = {r["step"]: r for r in res.rows}
