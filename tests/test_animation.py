@@ -341,7 +341,7 @@ def test_params_json_layout_is_used(tmp_path):
 # --------------------------------------------------------------------------- CLI
 def test_cli_animate(results, tmp_path, capsys):
     import argparse
-    from mtb_mbs import cli_animate
+    from mtb_mbs.cli import animate as cli_animate
     parser = argparse.ArgumentParser(prog="mtb-mbs")
     sub = parser.add_subparsers(dest="command")
     cli_animate.register(sub)

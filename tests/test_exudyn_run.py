@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mtb_mbs import cli_run
+from mtb_mbs.cli import run as cli_run
 from mtb_mbs.model.params import params_from_dict, load_params, params_hash
 from mtb_mbs.report.results import NPZ_KEYS, atomic_write_bytes, csv_columns
 from mtb_mbs.model.scenario import SCENARIO_DIR, load_scenario

@@ -143,7 +143,7 @@ def test_bad_names_and_gain():
         make_model("quarter")
     with pytest.raises(ParameterError, match="characteristic"):
         load_params(overrides={"friction.characteristic": "icy"})
-    from mtb_mbs.cli_stability import analyse
+    from mtb_mbs.cli.stability import analyse
     with pytest.raises(ControlError, match="allowed"):
         analyse("minimal", None, control="bang-bang")
     with pytest.raises(ControlError, match="gain"):

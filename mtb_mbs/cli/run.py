@@ -72,7 +72,7 @@ def animation_window(rows, summary, length_s: float = 1.0) -> tuple[float, float
     return t0, min(float(t[-1]), t0 + length_s)
 
 
-def main(argv=None) -> int:  # standalone use: python -m mtb_mbs.cli_run ...
+def main(argv=None) -> int:  # standalone use: python -m mtb_mbs.cli.run ...
     ap = argparse.ArgumentParser(prog="mtb-mbs")
     sub = ap.add_subparsers(dest="command", required=True)
     register(sub)

@@ -56,7 +56,7 @@ def run(args) -> int:
 
 
 def main(argv=None) -> int:
-    """Stand-alone entry point (python -m mtb_mbs.cli_animate RESULTS_DIR ...)."""
+    """Stand-alone entry point (python -m mtb_mbs.cli.animate RESULTS_DIR ...)."""
     parser = argparse.ArgumentParser(prog="mtb-mbs")
     sub = parser.add_subparsers(dest="command", required=True)
     register(sub)

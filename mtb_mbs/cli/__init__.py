@@ -1,0 +1,14 @@
+"""Command line interface `mtb-mbs` (console script ``mtb_mbs.cli:main``;
+also ``python -m mtb_mbs.cli``).
+
+:mod:`~mtb_mbs.cli.app` builds the parser (:func:`build_parser`) and runs a
+command (:func:`main`, exit codes: 0 ok, 1 failed checks, 2 bad input, 3
+diverged run); one module per subcommand, each with ``register(subparsers)``:
+:mod:`~mtb_mbs.cli.params`, :mod:`~mtb_mbs.cli.modes`, :mod:`~mtb_mbs.cli.run`,
+:mod:`~mtb_mbs.cli.stability`, :mod:`~mtb_mbs.cli.animate`,
+:mod:`~mtb_mbs.cli.validate`, :mod:`~mtb_mbs.cli.study`.
+Nothing in mtb_mbs imports this package.
+"""
+from mtb_mbs.cli.app import build_parser, main
+
+__all__ = ["build_parser", "main"]
