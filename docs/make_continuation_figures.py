@@ -8,6 +8,9 @@
   β̇_3 > 0 in (β_1, β̇_1), recorded 4–7 s after a kick.
 
 Run: python docs/make_continuation_figures.py  (≈ 1 min on one core).
+
+``make_hopf_curve_figure()`` writes docs/figures/hopf_curve_minimal.png (thesis
+Fig. 12c analogue, two-parameter Hopf curve of the minimal model) on demand.
 """
 from __future__ import annotations
 
@@ -79,6 +82,51 @@ def frame_poincare():
     p = OUT / "frame_poincare_2ms.png"
     fig.savefig(p, dpi=110); plt.close(fig)
     return p
+
+
+def make_hopf_curve_figure(path="docs/figures/hopf_curve_minimal.png", *, zeta: float | None = None,
+                           mu_s: float = 0.20, mu_k: float = 0.08, delta_start: float = 1.0,
+                           delta_max: float = 20.0, v_min_kmh: float = 0.01):
+    """Thesis Fig. 12c analogue for the minimal model: Hopf curve in
+    (δ_μ [s/m], v_v) for the exponential law μ = μ_k + (μ_s − μ_k) exp(−δ_μ v)
+    (MODEL §4) at modal damping ratio ``zeta`` (None: reference set), with the
+    fold δ_μ,H* marked.  Writes ``path`` (PNG); returns the curve."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from mtb_mbs.model.params import load_params, params_from_dict
+    from mtb_mbs.reduced import make_model
+    from mtb_mbs.stability.continuation import ContinuationOptions
+    from mtb_mbs.stability.hopf import find_hopf_points
+    from mtb_mbs.stability.two_parameter import HopfCurveError, continue_hopf_curve
+    base = load_params(overrides=None if zeta is None else {"damping.modal_damping_ratio": zeta})
+
+    def setter(d):
+        return params_from_dict({"friction.characteristic": "custom",
+                                 "friction.custom": {"law": "exponential", "mu_s": mu_s,
+                                                     "mu_k": mu_k, "delta_mu_s_per_m": d}},
+                                base=base)
+    hp = find_hopf_points(make_model("minimal", setter(delta_start)), v_max_kmh=60,
+                          v_min_kmh=v_min_kmh * 2, n=200)
+    if not hp:
+        raise HopfCurveError(f"no Hopf point at delta_mu = {delta_start} s/m, zeta = {zeta}")
+    curve = continue_hopf_curve(lambda P: make_model("minimal", P), setter, delta_start,
+                                hp[0].v_kmh, ContinuationOptions(ds=0.05, ds_max=0.3, p_min=1e-3,
+                                                                 p_max=delta_max, max_steps=300),
+                                v_min_kmh=v_min_kmh, v_max_kmh=60.0,
+                                param_name="friction.custom.delta_mu_s_per_m")
+    fig, ax = plt.subplots(figsize=(6, 4))
+    curve.plot(ax, param_label="δ_μ [s/m]")
+    ax.set_yscale("log")
+    ax.text(0.98, 0.95, "unstable inside the curve", transform=ax.transAxes, ha="right",
+            va="top", fontsize=8)
+    z = base.damping.modal_damping_ratio
+    ax.set_title(f"minimal model: Hopf curve H(δ_μ, v_v), μ_s={mu_s}, μ_k={mu_k}, ζ={z * 100:g} %",
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return curve
 
 
 if __name__ == "__main__":
