@@ -118,6 +118,29 @@ def mu_k(kind, p0, p1, p2, p3, v):
 
 
 @njit
+def dmu_k(kind, p0, p1, p2, p3, v):
+    """dμ/d|v| of :func:`mu_k` at the speed |v| (the derivative of the same closed forms;
+    Stribeck n = 1 keeps its finite slope −(μ_s − μ_k)/v_s at standstill)."""
+    v = abs(v)
+    if kind == 0:
+        return p0 * (p2 - p1) / ((v + p2) * (v + p2))
+    if kind == 1:
+        return -p2 * (p0 - p1) * math.exp(-p2 * v)
+    x = v / p2
+    if x == 0.0:
+        return -(p0 - p1) / p2 if p3 == 1.0 else 0.0
+    return -(p0 - p1) * (p3 / p2) * x ** (p3 - 1.0) * math.exp(-x ** p3)
+
+
+@njit
+def _dmu_arr(kind, p0, p1, p2, p3, v):
+    out = np.empty(v.size)
+    for i in range(v.size):
+        out[i] = dmu_k(kind, p0, p1, p2, p3, v[i])
+    return out
+
+
+@njit
 def _mu_arr(kind, p0, p1, p2, p3, v):
     out = np.empty(v.size)
     for i in range(v.size):
@@ -132,6 +155,13 @@ def _law_mu(law, v):
     return unflat(_mu_arr(law.mu_kind, p[0], p[1], p[2], p[3], vf), shape)
 
 
+def _law_dmu(law, v):
+    """Vectorized dμ/d|v| of a closed-form law through :func:`dmu_k`."""
+    shape, (vf,) = flat(v)
+    p = law.mu_params
+    return unflat(_dmu_arr(law.mu_kind, p[0], p[1], p[2], p[3], vf), shape)
+
+
 @njit
 def regularized_force_k(v_x, v_y, F_N, mu, eps):
     """F_R = −μ F_N v_r / sqrt(|v_r|² + ε²) for one contact (MODEL §4); 0 at v_r = 0.
@@ -141,6 +171,36 @@ def regularized_force_k(v_x, v_y, F_N, mu, eps):
         r = 1.0
     a = -(mu * F_N)
     return a * (v_x / r), a * (v_y / r)
+
+
+@njit
+def regularized_force_d_k(v_x, v_y, F_N, mu, dmu, eps):
+    """Derivatives of :func:`regularized_force_k` with μ = μ(s), s = |v_r|, dmu = dμ/ds:
+    ∂F_i/∂v_k = −F_N [g δ_ik + c v_i v_k], g = μ/r, c = μ'/(s r) − μ/r³, r = sqrt(s² + ε²)
+    (the μ' term → 0 at s = 0); ∂F_i/∂F_N = −μ v_i/r. Returns
+    (∂F_x/∂v_x, ∂F_x/∂v_y, ∂F_y/∂v_x, ∂F_y/∂v_y, ∂F_x/∂F_N, ∂F_y/∂F_N).
+    The x-only force of the minimal model is the case v_y = 0 (its ∂F_x/∂v_x)."""
+    s = math.hypot(v_x, v_y)
+    r = math.hypot(s, eps)
+    if not r > 0.0:
+        r = 1.0
+    g = mu / r
+    c = -mu / (r * r * r)
+    if s > 0.0:
+        c += dmu / (s * r)
+    a = -F_N
+    return (a * (g + c * v_x * v_x), a * c * v_x * v_y, a * c * v_y * v_x, a * (g + c * v_y * v_y),
+            -g * v_x, -g * v_y)
+
+
+@njit
+def _regularized_force_jac(v_r, F_N, mu, dmu, eps):
+    """Kernel over contacts: ∂F_R/∂v_r (k, 2, 2) of :func:`regularized_force_k`."""
+    out = np.empty((v_r.shape[0], 2, 2))
+    for i in range(v_r.shape[0]):
+        d = regularized_force_d_k(v_r[i, 0], v_r[i, 1], F_N[i], mu[i], dmu[i], eps)
+        out[i, 0, 0], out[i, 0, 1], out[i, 1, 0], out[i, 1, 1] = d[0], d[1], d[2], d[3]
+    return out
 
 
 @njit
@@ -159,6 +219,10 @@ class _KernelLaw:
     def mu(self, v):
         """μ(|v|)."""
         return _law_mu(self, v)
+
+    def dmu_dv(self, v):
+        """dμ/d|v| (kernel :func:`dmu_k`)."""
+        return _law_dmu(self, v)
 
 
 @dataclass(frozen=True)
@@ -188,11 +252,6 @@ class RationalLaw(_KernelLaw):
     def mu_params(self) -> tuple:
         """Parameters of :func:`mu_k`."""
         return (self.mu_inf, self.v2_m_s, self.v3_m_s, 0.0)
-
-    def dmu_dv(self, v):
-        """dμ/dv = μ∞ (v₃ − v₂)/(v + v₃)²."""
-        v = np.abs(np.asarray(v, dtype=float))
-        return _scalar_or_array(self.mu_inf * (self.v3_m_s - self.v2_m_s) / (v + self.v3_m_s) ** 2)
 
     @property
     def mu_static(self) -> float:
@@ -234,12 +293,6 @@ class ExponentialLaw(_KernelLaw):
         """Parameters of :func:`mu_k`."""
         return (self.mu_s, self.mu_k, self.delta_mu_s_per_m, 0.0)
 
-    def dmu_dv(self, v):
-        """dμ/dv = −δ_μ (μ_s − μ_k) exp(−δ_μ v)."""
-        v = np.abs(np.asarray(v, dtype=float))
-        d = self.delta_mu_s_per_m
-        return _scalar_or_array(-d * (self.mu_s - self.mu_k) * np.exp(-d * v))
-
     @property
     def mu_static(self) -> float:
         return self.mu_s
@@ -276,13 +329,6 @@ class StribeckLaw(_KernelLaw):
     def mu_params(self) -> tuple:
         """Parameters of :func:`mu_k`."""
         return (self.mu_s, self.mu_k, self.v_s_m_s, self.exponent)
-
-    def dmu_dv(self, v):
-        """dμ/dv = −(μ_s − μ_k) (n/v_s) (v/v_s)ⁿ⁻¹ exp(−(v/v_s)ⁿ)."""
-        n = self.exponent
-        x = np.abs(np.asarray(v, dtype=float)) / self.v_s_m_s
-        # x**(n-1) with n == 1 gives 1 also at x == 0 (numpy 0**0 == 1): the n = 1 slope at standstill
-        return _scalar_or_array(-(self.mu_s - self.mu_k) * (n / self.v_s_m_s) * x ** (n - 1.0) * np.exp(-x ** n))
 
     @property
     def mu_static(self) -> float:
@@ -481,33 +527,30 @@ def friction_force_x(v_rx, F_N, law, eps_v):
 
 
 def friction_force_x_dv(v_rx, F_N, law, eps_v):
-    """dF/dv of :func:`friction_force_x`: −F_N [μ'(|v|) |v|/r + μ(|v|) ε_v²/r³], r = sqrt(v² + ε_v²); ε_v > 0."""
+    """dF/dv of :func:`friction_force_x`: −F_N [μ'(|v|) |v|/r + μ(|v|) ε_v²/r³], r = sqrt(v² + ε_v²); ε_v > 0
+    (kernel :func:`regularized_force_d_k` with v_y = 0)."""
     eps = _eps(eps_v, strict=True)
     v = np.asarray(v_rx, dtype=float)
     s = np.abs(v)
-    r = np.hypot(s, eps)
-    F_N = np.asarray(F_N, dtype=float)
-    return _scalar_or_array(np.asarray(-F_N * (np.asarray(law.dmu_dv(s)) * s / r + np.asarray(law.mu(s)) * eps * eps / r ** 3)))
+    shape, (vx, F, mu, dmu) = flat(v, F_N, law.mu(s), law.dmu_dv(s))
+    J = _regularized_force_jac(np.stack([vx, np.zeros_like(vx)], axis=-1), F, mu, dmu, eps)
+    return unflat(np.ascontiguousarray(J[:, 0, 0]), shape)
 
 
 def friction_force_jacobian(v_r, F_N, law, eps_v):
     """∂F_R/∂v_r of :func:`friction_force`, shape (…, 2, 2), ε_v > 0:
     J = −F_N [g I + h e eᵀ], g = μ/r, h = μ' s/r − μ s²/r³, e = v_r/s, s = |v_r|,
-    r = sqrt(s² + ε_v²); at s = 0, J = −F_N μ(0)/ε_v I.
+    r = sqrt(s² + ε_v²); at s = 0, J = −F_N μ(0)/ε_v I (kernel :func:`regularized_force_d_k`).
     """
     eps = _eps(eps_v, strict=True)
     v_r = np.asarray(v_r, dtype=float)
-    s = np.hypot(v_r[..., 0], v_r[..., 1])
-    r = np.hypot(s, eps)
-    mu = np.asarray(law.mu(s))
-    dmu = np.asarray(law.dmu_dv(s))
-    g = mu / r
-    h = dmu * s / r - mu * s * s / r ** 3
-    safe = np.where(s > 0.0, s, 1.0)
-    e = np.where((s > 0.0)[..., None], v_r / safe[..., None], 0.0)
-    F_N = np.asarray(F_N, dtype=float)
-    J = g[..., None, None] * np.eye(2) + h[..., None, None] * e[..., :, None] * e[..., None, :]
-    return -F_N[..., None, None] * J
+    lead = np.broadcast_shapes(v_r.shape[:-1], np.shape(F_N))
+    vr = np.ascontiguousarray(np.broadcast_to(v_r, lead + (2,))).reshape(-1, 2)
+    s = np.hypot(vr[:, 0], vr[:, 1])
+    F = np.ascontiguousarray(np.broadcast_to(np.asarray(F_N, dtype=float), lead)).reshape(-1)
+    mu = np.ascontiguousarray(np.broadcast_to(np.asarray(law.mu(s), dtype=float), s.shape))
+    dmu = np.ascontiguousarray(np.broadcast_to(np.asarray(law.dmu_dv(s), dtype=float), s.shape))
+    return _regularized_force_jac(vr, F, mu, dmu, eps).reshape(lead + (2, 2))
 
 
 # --------------------------------------------------------------------------- named characteristics
