@@ -36,6 +36,23 @@ def full_circuit_row_k(phi, R_eff, u, N, G, R14, R23, Rw, phidot, i):
 
 
 @njit
+def full_circuit_jac_k(N, G, R14, R23, Rw, Jz, Ju):
+    """Derivatives of :func:`full_circuit_row_k`, which is linear in z_k = R_eff,k φ_k and u:
+    writes Jz[k, l] = ∂φ̇_k/∂z_l (4, 4) and Ju[k] = ∂φ̇_k/∂u (4,)."""
+    a14 = R14 + Rw + 2.0 * N * N / G
+    a23 = R23 + Rw + 2.0 * N * N / G
+    det = a14 * a23 - Rw * Rw
+    # ∂i_b/∂r_c of the 2×2 solve, r_14 = u + (N/G)(z_1 + z_4), r_23 = u + (N/G)(z_2 + z_3)
+    di = ((a23 / det, -Rw / det), (-Rw / det, a14 / det))
+    for k in range(4):
+        b = BRANCH_OF_MAGNET[k]
+        Ju[k] = N * (di[b][0] + di[b][1]) / G
+        for l in range(4):
+            c = BRANCH_OF_MAGNET[l]
+            Jz[k, l] = N * di[b][c] * (N / G) / G - (1.0 / G if k == l else 0.0)
+
+
+@njit
 def _full_circuit_rows(phi, R_eff, u, N, G, R14, R23, Rw):
     phidot = np.empty(phi.shape)
     i = np.empty((phi.shape[0], 2))
@@ -91,6 +108,14 @@ def quarter_circuit_k(phi, R_eff, u_B, N, G, frac, R_el):
     u = frac * u_B
     phidot = (N * u / R_el - R_eff * phi) / (G + N * N / R_el)
     return phidot, (u - N * phidot) / R_el
+
+
+@njit
+def quarter_circuit_jac_k(N, G, frac, R_el):
+    """Derivatives of the φ̇ of :func:`quarter_circuit_k` (linear in z = R_eff φ and u_B):
+    returns (∂φ̇/∂z, ∂φ̇/∂u_B)."""
+    den = G + N * N / R_el
+    return -1.0 / den, N * frac / R_el / den
 
 
 @njit

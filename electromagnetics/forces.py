@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._jit import flat, njit, unflat
-from .airgap import air_gap_dy_k
+from .airgap import air_gap_dy_k, air_gap_dyy_k
 from .params import MU0, AirGap
 
 
@@ -26,6 +26,19 @@ def attraction_k(phi_e, area):
 def lateral_force_k(F_z, dy, s_h, y_h):
     """Scalar kernel of :func:`lateral_force`."""
     return -F_z * air_gap_dy_k(dy, s_h, y_h)
+
+
+@njit
+def attraction_d_k(phi_e, area):
+    """∂F_z,e/∂φ_e = φ_e/(μ0 A_e) of :func:`attraction_k`."""
+    return phi_e / (MU0 * area)
+
+
+@njit
+def lateral_force_d_k(F_z, dy, s_h, y_h):
+    """Partial derivatives of F_y,e = −F_z,e ∂s/∂Δy (:func:`lateral_force_k`):
+    returns (∂F_y/∂F_z, ∂F_y/∂Δy) = (−∂s/∂Δy, −F_z ∂²s/∂Δy²)."""
+    return -air_gap_dy_k(dy, s_h, y_h), -F_z * air_gap_dyy_k(dy, s_h, y_h)
 
 
 @njit

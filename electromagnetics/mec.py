@@ -47,6 +47,12 @@ def element_reluctances(s_m, area_m2, R_fe_per_H):
     return unflat(_element_reluctances_arr(s, a, r), shape)
 
 
+@njit
+def element_reluctance_ds_k(area):
+    """∂R_e/∂s_e = 1/(μ0 A_e) of :func:`element_reluctance_k`."""
+    return 1.0 / (MU0 * area)
+
+
 def reluctance_ds(area_m2):
     """∂R_e/∂s_e = 1/(μ0 A_e)."""
     return 1.0 / (MU0 * np.asarray(area_m2))
@@ -72,6 +78,15 @@ def motional_reluctance_k(v, Rv_inf, v_e):
     """Scalar kernel of :func:`motional_reluctance` (v taken as |v|)."""
     v = abs(v)
     return Rv_inf * v / (v + v_e)
+
+
+@njit
+def motional_reluctance_dv_k(v, Rv_inf, v_e):
+    """dR_v/dv of :func:`motional_reluctance_k`: R_v∞ v_e/(|v| + v_e)² sign(v)
+    (the right-hand derivative at v = 0)."""
+    a = abs(v)
+    d = Rv_inf * v_e / ((a + v_e) * (a + v_e))
+    return -d if v < 0.0 else d
 
 
 @njit
@@ -103,6 +118,28 @@ def effective_reluctance_k(R, w, Rv):
 def element_flux_k(phi, R_e, w_e, Rv, R_eff):
     """Scalar kernel of :func:`element_fluxes`: φ_e = φ (R_eff − w_e R_v)/R_e."""
     return phi * (R_eff - w_e * Rv) / R_e
+
+
+@njit
+def effective_reluctance_d_k(R, wR, R_eff, dR, dwR):
+    """Partial derivatives of R_eff = (1 + Σ w_e R_v/R_e)/Σ 1/R_e (:func:`effective_reluctance_k`)
+    in the branch reluctances and the branch products wR_e = w_e R_v: writes
+    dR[e] = ∂R_eff/∂R_e = (R_eff − wR_e)/(P R_e²) and dwR[e] = ∂R_eff/∂wR_e = 1/(P R_e),
+    P = Σ 1/R_e (so that ∂R_eff/∂R_v = Σ_e w_e dwR[e])."""
+    P = 0.0
+    for e in range(R.size):
+        P += 1.0 / R[e]
+    for e in range(R.size):
+        dwR[e] = 1.0 / (P * R[e])
+        dR[e] = (R_eff - wR[e]) * dwR[e] / R[e]
+
+
+@njit
+def element_flux_d_k(phi, R_e, wR_e, R_eff):
+    """Partial derivatives of φ_e = φ (R_eff − wR_e)/R_e (:func:`element_flux_k`, wR_e = w_e R_v):
+    returns (∂φ_e/∂φ, ∂φ_e/∂R_eff, ∂φ_e/∂wR_e, ∂φ_e/∂R_e)."""
+    a = (R_eff - wR_e) / R_e
+    return a, phi / R_e, -phi / R_e, -phi * a / R_e
 
 
 @njit

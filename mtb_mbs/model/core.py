@@ -19,17 +19,22 @@ import numpy as np
 import math
 
 from electromagnetics._jit import njit
-from electromagnetics.airgap import air_gap, air_gap_dyy, air_gap_k
-from electromagnetics.circuit import full_circuit_row_k, quarter_circuit_k, quarter_equivalent
-from electromagnetics.forces import attraction_k, lateral_force_k
+from electromagnetics.airgap import air_gap, air_gap_dy_k, air_gap_dyy, air_gap_k
+from electromagnetics.circuit import (full_circuit_jac_k, full_circuit_row_k, quarter_circuit_jac_k,
+                                      quarter_circuit_k, quarter_equivalent)
+from electromagnetics.forces import attraction_d_k, attraction_k, lateral_force_d_k, lateral_force_k
 from electromagnetics.mec import (
     effective_reluctance,
+    effective_reluctance_d_k,
     effective_reluctance_k,
+    element_flux_d_k,
     element_flux_k,
+    element_reluctance_ds_k,
     element_reluctance_k,
     element_reluctances,
     iron_reluctances,
     motional_reluctance,
+    motional_reluctance_dv_k,
     motional_reluctance_k,
     motional_weights,
 )
@@ -38,7 +43,7 @@ from electromagnetics.steady import steady_state_full, steady_state_quarter
 from geometry.layout import element_layout_arrays
 from geometry.modal import corner_lateral_stiffness
 
-from .friction import friction_force, friction_force_x, mu_k, regularized_force_k
+from .friction import dmu_k, friction_force, friction_force_x, mu_k, regularized_force_d_k, regularized_force_k
 from .params import BrakeParams
 
 KINEMATICS = ("exact", "linear")
@@ -327,6 +332,172 @@ def _rates_flat_kernel(geo, par, flags, q, qd, phi, v_v, u_B):
     return out
 
 
+@njit
+def _dmu(par, flags, slip):
+    """dμ/ds at the slip speeds for a law with a kernel (friction.dmu_k)."""
+    dmu = np.zeros(slip.shape)
+    if flags[_F_FRIC] != 0:
+        kind = flags[_F_LAW]
+        p0, p1, p2, p3 = par[_P_LAW], par[_P_LAW + 1], par[_P_LAW + 2], par[_P_LAW + 3]
+        for j in range(slip.shape[0]):
+            for e in range(slip.shape[1]):
+                dmu[j, e] = dmu_k(kind, p0, p1, p2, p3, slip[j, e])
+    return dmu
+
+
+# local derivative directions of one magnet j: its x, y, ψ, ẋ, ẏ, ψ̇, φ_j and the common v_v
+_LX, _LY, _LPSI, _LXD, _LYD, _LPSID, _LPHI, _LV = range(8)
+_NL = 8
+
+
+@njit
+def _tangent(geo, par, flags, q, qd, phi, v, u, s1, mu, dmu, F_R):
+    """J = ∂(Q.ravel(), φ̇)/∂(q.ravel(), q̇.ravel(), φ, v_v, u_B), (4m, 7m + 2): the chain rule
+    through _stage1/_stage2 at their primal values (s1, μ, dμ/ds, F_R), with the derivative kernels of
+    the same laws (air gap, MEC, virtual-work forces, regularized friction, circuits).
+    Any change of _stage1/_stage2 must be mirrored here (tests/test_core_jacobian.py)."""
+    dy, gap, R, R_eff, phi_e, F_z, F_y, F_N, ud, v_r, rho_x, rho_y, slip = s1
+    m = q.shape[0]
+    n = geo.shape[1]
+    xi, eta, area, w = geo[0], geo[1], geo[2], geo[4]
+    sh, yh = par[_P_SH], par[_P_YH]
+    kin, fric = flags[_F_KIN], flags[_F_FRIC]
+    eps = par[_P_EPS]
+    J = np.zeros((4 * m, 7 * m + 2))
+    dz = np.zeros((m, _NL))          # z_j = R_eff,j φ_j (circuit input)
+    dR_dy = np.empty(n)              # dR_e/dΔy_e
+    a_psi = np.empty(n)              # dΔy_e/dψ
+    dRe = np.empty(n)
+    dwR = np.empty(n)
+    wR = np.empty(n)
+    dReff = np.zeros(_NL)
+    dphi_e = np.zeros(_NL)
+    dFN = np.zeros(_NL)
+    dFy = np.zeros(_NL)
+    dvx = np.zeros(_NL)
+    dvy = np.zeros(_NL)
+    dpx = np.zeros(_NL)
+    dpy = np.zeros(_NL)
+    dQ = np.zeros((3, _NL))
+    for j in range(m):
+        vj = v[j] if v.size > 1 else v[0]
+        psid = qd[j, 2]
+        Rv = motional_reluctance_k(vj, par[_P_RVINF], par[_P_VE])
+        dRv = motional_reluctance_dv_k(vj, par[_P_RVINF], par[_P_VE])
+        for e in range(n):
+            a_psi[e] = rho_x[j, e] if kin == 0 else xi[e]
+            dR_dy[e] = air_gap_dy_k(dy[j, e], sh, yh) * element_reluctance_ds_k(area[e])
+            wR[e] = w[e] * Rv
+        effective_reluctance_d_k(R[j], wR, R_eff[j], dRe, dwR)
+        dReff[:] = 0.0
+        for e in range(n):
+            dReff[_LY] += dRe[e] * dR_dy[e]
+            dReff[_LPSI] += dRe[e] * dR_dy[e] * a_psi[e]
+            dReff[_LV] += dwR[e] * w[e] * dRv
+        dQ[:, :] = 0.0
+        for e in range(n):
+            # flux, attraction, lateral force, normal force
+            f_phi, f_Reff, f_wR, f_Re = element_flux_d_k(phi[j], R[j, e], wR[e], R_eff[j])
+            for k in range(_NL):
+                dphi_e[k] = f_Reff * dReff[k]
+            dphi_e[_LY] += f_Re * dR_dy[e]
+            dphi_e[_LPSI] += f_Re * dR_dy[e] * a_psi[e]
+            dphi_e[_LPHI] += f_phi
+            dphi_e[_LV] += f_wR * w[e] * dRv
+            cz = attraction_d_k(phi_e[j, e], area[e])
+            gy_Fz, gy_dy = lateral_force_d_k(F_z[j, e], dy[j, e], sh, yh)
+            for k in range(_NL):
+                dFN[k] = cz * dphi_e[k]
+                dFy[k] = gy_Fz * dFN[k]
+            dFy[_LY] += gy_dy
+            dFy[_LPSI] += gy_dy * a_psi[e]
+            # sliding velocity v_r = u̇ + (v_v, 0)
+            dvx[:] = 0.0
+            dvy[:] = 0.0
+            dvx[_LXD] = 1.0
+            dvy[_LYD] = 1.0
+            dvx[_LV] = 1.0
+            if kin == 0:
+                dvx[_LPSID] = -rho_y[j, e]
+                dvx[_LPSI] = -psid * rho_x[j, e]
+                dvy[_LPSID] = rho_x[j, e]
+                dvy[_LPSI] = -psid * rho_y[j, e]
+            else:
+                dvx[_LPSID] = -eta[e]
+                dvy[_LPSID] = xi[e]
+            # friction
+            for k in range(_NL):
+                dpx[k] = 0.0
+                dpy[k] = dFy[k]
+            if fric != 0:
+                vy = v_r[j, e, 1] if fric == 1 else 0.0
+                jxx, jxy, jyx, jyy, jxN, jyN = regularized_force_d_k(v_r[j, e, 0], vy, F_N[j, e], mu[j, e],
+                                                                     dmu[j, e], eps)
+                if fric == 1:
+                    for k in range(_NL):
+                        dpx[k] = jxx * dvx[k] + jxy * dvy[k] + jxN * dFN[k]
+                        dpy[k] += jyx * dvx[k] + jyy * dvy[k] + jyN * dFN[k]
+                else:
+                    for k in range(_NL):
+                        dpx[k] = jxx * dvx[k] + jxN * dFN[k]
+            # generalized forces Q = Σ (p_x, p_y, ρ_x p_y − ρ_y p_x)
+            px = F_R[j, e, 0]
+            py = F_R[j, e, 1] + F_y[j, e]
+            for k in range(_NL):
+                dQ[0, k] += dpx[k]
+                dQ[1, k] += dpy[k]
+                dQ[2, k] += rho_x[j, e] * dpy[k] - rho_y[j, e] * dpx[k]
+            if kin == 0:  # moving moment arms: ∂ρ_x/∂ψ = −ρ_y, ∂ρ_y/∂ψ = ρ_x
+                dQ[2, _LPSI] += -rho_y[j, e] * py - rho_x[j, e] * px
+        # scatter the magnet's local derivatives into J
+        for r in range(3):
+            row = 3 * j + r
+            for k in range(3):
+                J[row, 3 * j + k] = dQ[r, k]
+                J[row, 3 * m + 3 * j + k] = dQ[r, 3 + k]
+            J[row, 6 * m + j] = dQ[r, _LPHI]
+            J[row, 7 * m] = dQ[r, _LV]
+        for k in range(_NL):
+            dz[j, k] = phi[j] * dReff[k]
+        dz[j, _LPHI] += R_eff[j]
+    # circuit rows: φ̇ linear in z = R_eff φ and u
+    if flags[_F_CIRC] == 0:
+        Jz = np.empty((4, 4))
+        Ju = np.empty(4)
+        full_circuit_jac_k(par[_P_N], par[_P_G], par[_P_R14], par[_P_R23], par[_P_RW], Jz, Ju)
+        for k in range(4):
+            row = 3 * m + k
+            for l in range(4):
+                c = Jz[k, l]
+                for r in range(3):
+                    J[row, 3 * l + r] += c * dz[l, r]
+                    J[row, 3 * m + 3 * l + r] += c * dz[l, 3 + r]
+                J[row, 6 * m + l] += c * dz[l, _LPHI]
+                J[row, 7 * m] += c * dz[l, _LV]
+            J[row, 7 * m + 1] = Ju[k]
+    else:
+        cz, cu = quarter_circuit_jac_k(par[_P_N], par[_P_G], par[_P_FRAC], par[_P_REL])
+        for j in range(m):
+            row = 3 * m + j
+            for r in range(3):
+                J[row, 3 * j + r] = cz * dz[j, r]
+                J[row, 3 * m + 3 * j + r] = cz * dz[j, 3 + r]
+            J[row, 6 * m + j] = cz * dz[j, _LPHI]
+            J[row, 7 * m] = cz * dz[j, _LV]
+            J[row, 7 * m + 1] = cu
+    return J
+
+
+@njit
+def _rates_jac_kernel(geo, par, flags, q, qd, phi, v, u):
+    s1 = _stage1(geo, par, flags, q, qd, phi, v)
+    mu = _mu(par, flags, s1[12])
+    dmu = _dmu(par, flags, s1[12])
+    F_R, F_point, Q, P, phidot, i = _stage2(par, flags, phi, u, mu, s1[6], s1[7], s1[8], s1[9], s1[10],
+                                            s1[11], s1[3])
+    return Q, phidot, _tangent(geo, par, flags, q, qd, phi, v, u, s1, mu, dmu, F_R)
+
+
 class _Pack:
     __slots__ = ("geo", "par", "flags", "law", "m")
 
@@ -466,6 +637,29 @@ def evaluate_rates(core: CoreModel, q, qd, phi, v_v: float, u_B: float, *, flat:
 
 _F64 = np.dtype(np.float64)
 _SCALARS = (float, int, np.float64)
+
+
+def rates_and_jacobian(core: CoreModel, q, qd, phi, v_v: float, u_B: float):
+    """(Q (m, 3), φ̇ (m,), J) with the exact Jacobian
+    J = ∂(Q.ravel(), φ̇)/∂(q.ravel(), q̇.ravel(), φ, v_v, u_B), shape (4m, 7m + 2).
+
+    Analytic (chain rule through the same kernels as :func:`evaluate_rates`, with the
+    derivative kernels of each law beside it), exact to round-off. Columns 7m, 7m+1:
+    derivatives in the inputs v_v and u_B (with per-row inputs of the quarter circuit:
+    each row's derivative in its own input). Laws without a μ kernel (TabulatedLaw)
+    contribute μ and dμ/dv from Python (``law.mu``, ``law.dmu_dv``).
+    """
+    pk = _pack(core)
+    q, qd, phi, v, u = _state(pk, q, qd, phi, v_v, u_B)
+    if pk.law is None:
+        return _rates_jac_kernel(pk.geo, pk.par, pk.flags, q, qd, phi, v, u)
+    s1 = _stage1(pk.geo, pk.par, pk.flags, q, qd, phi, v)
+    slip = s1[12]
+    mu = np.ascontiguousarray(np.broadcast_to(np.asarray(pk.law.mu(slip), dtype=float), slip.shape))
+    dmu = np.ascontiguousarray(np.broadcast_to(np.asarray(pk.law.dmu_dv(slip), dtype=float), slip.shape))
+    F_R, F_point, Q, P, phidot, i = _stage2(pk.par, pk.flags, phi, u, mu, s1[6], s1[7], s1[8], s1[9], s1[10],
+                                            s1[11], s1[3])
+    return Q, phidot, _tangent(pk.geo, pk.par, pk.flags, q, qd, phi, v, u, s1, mu, dmu, F_R)
 
 
 def steady_flux(core: CoreModel, q, v_v: float, u_B: float):
