@@ -1,4 +1,4 @@
-"""Exact derivatives of the model core: ``model_core.rates_and_jacobian`` against
+"""Exact derivatives of the model core: ``model.core.rates_and_jacobian`` against
 8th-order central differences of ``evaluate_rates`` (both kinematics, both circuits,
 lateral friction on / x-only / off, every kind of friction law) at random states.
 """
@@ -10,9 +10,9 @@ import zlib
 import numpy as np
 import pytest
 
-from mtb_mbs import model_core as mc
-from mtb_mbs.friction import ExponentialLaw, RationalLaw, StribeckLaw, TabulatedLaw
-from mtb_mbs.params import load_params
+from mtb_mbs.model import core as mc
+from mtb_mbs.model.friction import ExponentialLaw, RationalLaw, StribeckLaw, TabulatedLaw
+from mtb_mbs.model.params import load_params
 
 from finite_differences import d8
 

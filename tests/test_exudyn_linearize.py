@@ -37,8 +37,8 @@ def test_quasi_steady_state_is_an_equilibrium(model):
 
 
 def test_jacobian_flux_rows_match_core(model):
-    """Rows of φ̇ in the assembled Jacobian equal finite differences of the core's φ̇ directly
-    (checks the state ordering of the assembled ODE1/ODE2 system)."""
+    """Rows of φ̇ in the Jacobian equal 4th-order central differences of the core's φ̇ directly
+    (steps 1e-3 of the state scale: truncation ≈ 1e-12, round-off ≈ 1e-13 relative)."""
     v = 40 / 3.6
     u = model.drive.u_on_V
     x0 = quasi_steady_state(model, v)
@@ -48,11 +48,11 @@ def test_jacobian_flux_rows_match_core(model):
         return mc.evaluate(model.core, x[:12].reshape(4, 3), x[12:24].reshape(4, 3), x[24:], v, u).phidot
 
     for j in (1, 2, 13, 24, 27):
-        h = 1e-6 * max(abs(x0[j]), 1e-4 if j < 12 else (1e-3 if j < 24 else 0.05))
+        h = 1e-3 * (1e-3 if j < 12 else (1e-1 if j < 24 else abs(x0[j])))
         e = np.zeros(28)
         e[j] = h
-        col = (phidot(x0 + e) - phidot(x0 - e)) / (2 * h)
-        np.testing.assert_allclose(A[24:, j], col, rtol=1e-5, atol=1e-9 * np.abs(A[24:]).max())
+        col = (8 * (phidot(x0 + e) - phidot(x0 - e)) - (phidot(x0 + 2 * e) - phidot(x0 - 2 * e))) / (12 * h)
+        np.testing.assert_allclose(A[24:, j], col, rtol=1e-7, atol=1e-9 * np.abs(A[24:]).max())
     # kinematic rows: d q/dt = q̇
     np.testing.assert_allclose(A[:12, 12:24], np.eye(12), atol=1e-9)
 

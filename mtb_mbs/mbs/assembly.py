@@ -42,6 +42,7 @@ from exudyn.itemInterface import (
 )
 
 from mtb_mbs.model import core as mc
+from mtb_mbs.mbs.full_rhs import frame_damping_coefficient, full_matrices  # noqa: F401 (re-export)
 
 _CUR = exu.ConfigurationType.Current
 FRAMES = ("condensed", "beams")
@@ -95,15 +96,6 @@ class Drive:
         return np.where(t < self.t_on_s, self.u_before_V, np.where(t >= self.t_off_s, 0.0, self.u_on_V))
 
 
-def frame_damping_coefficient(params, K_extra=None) -> tuple[float, float]:
-    """b = 2ζ/ω at the frame's second asymmetric mode (MODEL §2 [choice]); returns (b, f_Hz)."""
-    from geometry.modal import frame_modes
-
-    fm = frame_modes(params.frame, K_extra=K_extra)
-    f = float(fm.freq_hz[fm.second_asymmetric()])
-    return 2.0 * float(params.damping.modal_damping_ratio) / (2.0 * math.pi * f), f
-
-
 @dataclass
 class ModelOptions:
     frame: str = "condensed"
@@ -121,9 +113,6 @@ class MbsModel:
 
     def __init__(self, params, drive: Drive, *, q0=None, qd0=None, phi0=None,
                  options: ModelOptions | None = None, damping_b: float | None = None):
-        from geometry.frame_fe import frame_stiffness
-        from geometry.modal import mass_matrix
-
         self.params = params
         self.drive = drive
         self.options = opt = options or ModelOptions()
@@ -134,34 +123,27 @@ class MbsModel:
         self.core = core if opt.friction else self.core_nofriction
         self.n_e = int(np.asarray(self.core.contacts.xi_m).shape[0])
 
-        fr = params.frame
-        fs = frame_stiffness(fr)
-        self.K_f = np.asarray(fs.K, dtype=float)
-        self.pad_rows = np.asarray(fs.pad_rows, dtype=float)
-        self.k_pad = float(fr.pad_stiffness_N_per_m) if opt.pads else 0.0
-        self.d_pad = float(fr.pad_damping_Ns_per_m) if opt.pads else 0.0
-        PtP = self.pad_rows.T @ self.pad_rows
-        self.K_pad = self.k_pad * PtP
-        self.D_pad = self.d_pad * PtP
-        self.M = np.asarray(mass_matrix(fr), dtype=float)
-        self.mass_diag = np.diag(self.M).copy()
-
         q0 = np.zeros(12) if q0 is None else np.asarray(q0, dtype=float).reshape(12)
         qd0 = np.zeros(12) if qd0 is None else np.asarray(qd0, dtype=float).reshape(12)
         if phi0 is None:
             phi0 = mc.steady_flux(self.core, q0.reshape(4, 3), drive.v(0.0), drive.u(0.0))
         phi0 = np.asarray(phi0, dtype=float).reshape(4)
 
-        if damping_b is None:
-            # frame mode with the magnets attracted: lateral magnetic stiffness at nominal flux
-            phi_nom = mc.steady_flux(self.core_nofriction, np.zeros((4, 3)), 0.0, drive.u_on_V)
-            K_mag = mc.magnetic_lateral_stiffness(self.core_nofriction, phi_nom, 0.0)
-            damping_b, self.frame_mode_hz = frame_damping_coefficient(params, K_extra=K_mag)
-        else:
-            self.frame_mode_hz = float("nan")
-        self.b = float(damping_b)
-        self.K_total = self.K_f + self.K_pad
-        self.D_total = self.b * self.K_f + self.D_pad
+        # frame mode for b: the magnets attracted, lateral magnetic stiffness at the drive's flux
+        self.matrices = mat = full_matrices(params, pads=opt.pads, damping_b=damping_b,
+                                            u_nominal_V=drive.u_on_V, core=self.core_nofriction)
+        self.K_f = mat.K_f
+        self.pad_rows = mat.pad_rows
+        self.k_pad = mat.k_pad_N_per_m
+        self.d_pad = mat.d_pad_Ns_per_m
+        self.K_pad = mat.K_pad
+        self.D_pad = mat.D_pad
+        self.M = mat.M
+        self.mass_diag = np.diag(self.M).copy()
+        self.b = mat.b_s
+        self.frame_mode_hz = mat.frame_mode_hz
+        self.K_total = mat.K_total
+        self.D_total = mat.D_total
 
         self.n_eval = 0
         self._cache_key = None
@@ -277,11 +259,10 @@ class MbsModel:
         return mc.evaluate(self.core, np.asarray(q, float).reshape(4, 3), np.asarray(qd, float).reshape(4, 3),
                            np.asarray(phi, float).reshape(4), self.drive.v(t), self.drive.u(t))
 
-    def _rates(self, t: float, q, qd, phi):
-        """(Q (12,), φ̇ (4,)) at time t: ``model.core.evaluate_rates`` (hot path)."""
+    def _rates(self, t: float, q, qd, phi, v_v: float, u_B: float):
+        """(Q (12,), φ̇ (4,)) at the inputs v_v, u_B: ``model.core.evaluate_rates`` (hot path)."""
         self.n_eval += 1
-        dr = self.drive
-        return mc.evaluate_rates(self.core, q, qd, phi, dr.v(t), dr.u(t), flat=True)
+        return mc.evaluate_rates(self.core, q, qd, phi, v_v, u_B, flat=True)
 
     def _ode1_rhs(self, mbs, t, itemNumber, x):
         sd = mbs.systemData
@@ -290,10 +271,13 @@ class MbsModel:
         if not self._contiguous:
             q, qd = q[self.idx2], qd[self.idx2]
         phi = np.array(x, dtype=float)  # own copy: part of the cache key
-        Q, phidot = self._rates(t, q, qd, phi)
+        dr = self.drive
+        v, u = float(dr.v(t)), float(dr.u(t))
+        Q, phidot = self._rates(t, q, qd, phi, v, u)
         if self.options.use_cache:
-            # exact match of the stage state (bytes: NaN-safe, no tolerance)
-            self._cache_key = (t, q.tobytes(), qd.tobytes(), phi.tobytes())
+            # keyed on every input of the evaluation: the stage state (exact match, bytes:
+            # NaN-safe, no tolerance) and the drive's inputs (the drive may be replaced)
+            self._cache_key = (t, v, u, q.tobytes(), qd.tobytes(), phi.tobytes())
             self._cache_Q = Q
         return phidot
 
@@ -303,11 +287,13 @@ class MbsModel:
         phi = np.asarray(mbs.systemData.GetODE1Coordinates(configuration=_CUR), dtype=float)
         if not self._contiguous:
             phi = phi[self.idx1]
+        dr = self.drive
+        v, u = float(dr.v(t)), float(dr.u(t))
         key = self._cache_key
-        if (key is not None and key[0] == t and key[1] == q.tobytes() and key[2] == qd.tobytes()
-                and key[3] == phi.tobytes()):
+        if (key is not None and key[0] == t and key[1] == v and key[2] == u and key[3] == q.tobytes()
+                and key[4] == qd.tobytes() and key[5] == phi.tobytes()):
             return self._cache_Q
-        return self._rates(t, q, qd, phi)[0]
+        return self._rates(t, q, qd, phi, v, u)[0]
 
     # ------------------------------------------------------------------ state
     def get_state(self, configuration=_CUR):

@@ -1,11 +1,14 @@
-"""Linearization of the assembled Exudyn model incl. the flux states (MODEL §5, §7).
+"""Linearization of the full model incl. the flux states (MODEL §5, §7).
 
-Exudyn's own linearization (ComputeODE2Eigenvalues) ignores ODE1 states, so
-the first-order right-hand side ẋ = f(x), x = (q, q̇, φ) ∈ R²⁸, is evaluated
-from the ASSEMBLED system: set the state in ``mbs.systemData``, let the
-explicit solver interface compute the ODE2 residual (K, D, pads, user forces)
-and the ODE1 residual (flux rates), and solve with the system mass matrix:
-q̈ = M⁻¹ r₂. The Jacobian A = ∂f/∂x follows by central differences.
+Exudyn's own linearization (ComputeODE2Eigenvalues) ignores ODE1 states. The
+first-order system ẋ = f(x), x = (q, q̇, φ) ∈ R²⁸, is linearized with the exact
+Jacobian of the plain right-hand side ``mtb_mbs.mbs.full_rhs.FullModel`` built from the
+assembled model's own core and matrices (analytic derivatives of the model core,
+``model.core.rates_and_jacobian``); the quasi-steady state is found by Newton's
+method with it. ``AssembledRHS`` evaluates f from the ASSEMBLED Exudyn system (set
+the state in ``mbs.systemData``, let the explicit solver interface compute the ODE2
+residual and the ODE1 residual, q̈ = M⁻¹ r₂); tests check FullModel against it to
+round-off, and ``jacobian(..., method="fd")`` keeps its central differences.
 """
 from __future__ import annotations
 
@@ -14,12 +17,20 @@ from dataclasses import dataclass
 
 import numpy as np
 import exudyn as exu
-import scipy.optimize as so
 
 from mtb_mbs.mbs.assembly import Drive, MbsModel
+from mtb_mbs.mbs.full_rhs import FullModel
 
 _CUR = exu.ConfigurationType.Current
 N_STATE = 28
+JACOBIAN_METHODS = ("exact", "fd")
+
+
+def full_model(model: MbsModel) -> FullModel:
+    """The plain right-hand side of an assembled condensed-frame model (same core, matrices)."""
+    if not model._contiguous:
+        raise NotImplementedError("linearization: condensed frame only (frame='condensed')")
+    return FullModel.from_model(model)
 
 
 class AssembledRHS:
@@ -68,53 +79,39 @@ def constant_inputs(model: MbsModel, v_v: float, u_B: float):
 
 def quasi_steady_state(model: MbsModel, v_v: float, u_B: float | None = None, x_guess=None,
                        tol: float = 1e-12) -> np.ndarray:
-    """x₀ with q̇ = 0, q̈ = 0, φ̇ = 0 at constant v_v (MODEL §7), from the assembled RHS."""
-    from mtb_mbs.model import core as mc
-
+    """x₀ with q̇ = 0, q̈ = 0, φ̇ = 0 at constant v_v (MODEL §7): Newton's method with the
+    exact Jacobian (``FullModel.steady_state``); raises RuntimeError if none is found."""
     u = model.drive.u_on_V if u_B is None else float(u_B)
-    with constant_inputs(model, v_v, u):
-        f = AssembledRHS(model)
-        if x_guess is None:
-            phi0 = mc.steady_flux(model.core, np.zeros((4, 3)), v_v, u)
-            x_guess = np.concatenate([np.zeros(24), phi0])
-        x_guess = np.asarray(x_guess, dtype=float)
-        # scale: accelerations are q̈ = M⁻¹r₂; solve r₂ = 0 (forces, N) and φ̇ = 0 (Wb/s)
-        phis = max(float(np.abs(x_guess[24:]).max()), 1e-6)
-        qs = 1e-4
-
-        def res(z):
-            x = np.concatenate([z[:12] * qs, np.zeros(12), z[12:] * phis])
-            xd = f(0.0, x)
-            return np.concatenate([(model.M @ xd[12:24]) * qs / 1e3, xd[24:] / phis])
-
-        z0 = np.concatenate([x_guess[:12] / qs, x_guess[24:] / phis])
-        sol = so.root(res, z0, method="hybr", tol=tol)
-        z = sol.x
-        r = np.abs(res(z)).max()
-        if not np.all(np.isfinite(z)) or r > 1e-6:
-            raise RuntimeError(f"quasi-steady state at v_v = {v_v:g} m/s not found (residual {r:.3g})")
-        return np.concatenate([z[:12] * qs, np.zeros(12), z[12:] * phis])
+    return full_model(model).steady_state(float(v_v), u, x_guess, tol=min(float(tol), 1e-12))
 
 
 def jacobian(model: MbsModel, x0, v_v: float, u_B: float | None = None, rel_step: float = 1e-6,
-             freeze_flux: bool = False) -> np.ndarray:
-    """A = ∂f/∂x (28×28) at x0 by central differences of the assembled RHS.
+             freeze_flux: bool = False, method: str = "exact") -> np.ndarray:
+    """A = ∂f/∂x (28×28) at x0 and constant inputs.
 
-    freeze_flux=True zeroes the flux rows (φ held constant: mechanics only).
+    method "exact": analytic (``FullModel.state_jacobian``); "fd": central differences of
+    the assembled Exudyn RHS with steps rel_step·max(|x_j|, scale_j) (a cross-check; its
+    flux rows are round-off dominated at about 1e-7). freeze_flux=True zeroes the flux
+    rows (φ held constant: mechanics only).
     """
+    if method not in JACOBIAN_METHODS:
+        raise ValueError(f"method = {method!r}: allowed {JACOBIAN_METHODS}")
     u = model.drive.u_on_V if u_B is None else float(u_B)
     x0 = np.asarray(x0, dtype=float)
-    scale = np.concatenate([np.full(12, 1e-4), np.full(12, 1e-3), np.full(4, max(np.abs(x0[24:]).max(), 1e-3))])
-    A = np.empty((N_STATE, N_STATE))
-    with constant_inputs(model, v_v, u):
-        f = AssembledRHS(model)
-        for j in range(N_STATE):
-            h = rel_step * max(abs(x0[j]), scale[j])
-            xp = x0.copy()
-            xm = x0.copy()
-            xp[j] += h
-            xm[j] -= h
-            A[:, j] = (f(0.0, xp) - f(0.0, xm)) / (2 * h)
+    if method == "exact":
+        A = full_model(model).state_jacobian(x0, float(v_v), u)
+    else:
+        scale = np.concatenate([np.full(12, 1e-4), np.full(12, 1e-3), np.full(4, max(np.abs(x0[24:]).max(), 1e-3))])
+        A = np.empty((N_STATE, N_STATE))
+        with constant_inputs(model, v_v, u):
+            f = AssembledRHS(model)
+            for j in range(N_STATE):
+                h = rel_step * max(abs(x0[j]), scale[j])
+                xp = x0.copy()
+                xm = x0.copy()
+                xp[j] += h
+                xm[j] -= h
+                A[:, j] = (f(0.0, xp) - f(0.0, xm)) / (2 * h)
     if freeze_flux:
         A[24:, :] = 0.0
     return A

@@ -1,0 +1,222 @@
+"""Plain right-hand side of the full-frame model (MODEL §5), no Exudyn.
+
+State x = (q, q̇, φ) ∈ R²⁸: corner coordinates q = (x_k, y_k, ψ_k)_{k=1..4}, their
+velocities, the four magnet fluxes. The same equations as the Exudyn assembly
+(``mtb_mbs.mbs.assembly``), from the same matrices and the same core:
+
+    M q̈ = −(K_f + K_pad) q − (b K_f + D_pad) q̇ + Q(q, q̇, φ, v_v) + f_ext
+    φ̇  = φ̇(q, φ, v_v, u_B)
+
+M = diag(m, m, I_zz) per corner (``geometry.modal.mass_matrix``), K_f the condensed
+frame stiffness (``geometry.frame_fe``), pads K_pad = k_pad PᵀP, D_pad = d_pad PᵀP,
+b = 2ζ/ω at the frame's second asymmetric mode with the magnets attracted at v = 0
+(MODEL §2); Q and φ̇ from ``model.core`` (exact or linear kinematics, full circuit).
+
+:class:`FullModel` gives ``rhs(x, v_v, u_B)`` and the exact ``jacobian(x, v_v, u_B)``
+(analytic, ``model.core.rates_and_jacobian``), shape (28, 30): ∂f/∂x, then the
+columns ∂f/∂v_v and ∂f/∂u_B; ``steady_state`` solves q̇ = 0, q̈ = 0, φ̇ = 0 at
+constant inputs by Newton's method with that Jacobian.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mtb_mbs.model import core as mc
+
+N_STATE = 28
+
+
+@dataclass(frozen=True)
+class FullMatrices:
+    """Mechanical matrices of the full model (12 corner coordinates)."""
+
+    M: np.ndarray            # (12, 12) diagonal mass matrix
+    K_f: np.ndarray          # condensed frame stiffness
+    pad_rows: np.ndarray     # (2, 12) pad displacement rows P
+    k_pad_N_per_m: float
+    d_pad_Ns_per_m: float
+    b_s: float               # stiffness-proportional damping factor b = 2ζ/ω
+    frame_mode_hz: float     # the mode that set b (nan if b was given)
+
+    @property
+    def K_pad(self) -> np.ndarray:
+        return self.k_pad_N_per_m * (self.pad_rows.T @ self.pad_rows)
+
+    @property
+    def D_pad(self) -> np.ndarray:
+        return self.d_pad_Ns_per_m * (self.pad_rows.T @ self.pad_rows)
+
+    @property
+    def K_total(self) -> np.ndarray:
+        return self.K_f + self.K_pad
+
+    @property
+    def D_total(self) -> np.ndarray:
+        return self.b_s * self.K_f + self.D_pad
+
+
+def frame_damping_coefficient(params, K_extra=None) -> tuple[float, float]:
+    """b = 2ζ/ω at the frame's second asymmetric mode (MODEL §2 [choice]); returns (b, f_Hz)."""
+    from geometry.modal import frame_modes
+
+    fm = frame_modes(params.frame, K_extra=K_extra)
+    f = float(fm.freq_hz[fm.second_asymmetric()])
+    return 2.0 * float(params.damping.modal_damping_ratio) / (2.0 * math.pi * f), f
+
+
+def full_matrices(params, *, pads: bool = True, damping_b: float | None = None,
+                  u_nominal_V: float | None = None, core: mc.CoreModel | None = None) -> FullMatrices:
+    """The matrices of the full model. b from the frame mode with the magnets attracted
+    (lateral magnetic stiffness at the steady flux of u_nominal_V, default the supply
+    voltage, at v = 0) unless ``damping_b`` is given."""
+    from geometry.frame_fe import frame_stiffness
+    from geometry.modal import mass_matrix
+
+    fr = params.frame
+    fs = frame_stiffness(fr)
+    if damping_b is None:
+        c0 = mc.core_from_params(params) if core is None else core
+        c0 = dataclasses.replace(c0, friction_on=False)
+        u = float(params.supply.u_B_V) if u_nominal_V is None else float(u_nominal_V)
+        phi_nom = mc.steady_flux(c0, np.zeros((4, 3)), 0.0, u)
+        K_mag = mc.magnetic_lateral_stiffness(c0, phi_nom, 0.0)
+        b, f = frame_damping_coefficient(params, K_extra=K_mag)
+    else:
+        b, f = float(damping_b), float("nan")
+    return FullMatrices(M=np.asarray(mass_matrix(fr), dtype=float), K_f=np.asarray(fs.K, dtype=float),
+                        pad_rows=np.asarray(fs.pad_rows, dtype=float),
+                        k_pad_N_per_m=float(fr.pad_stiffness_N_per_m) if pads else 0.0,
+                        d_pad_Ns_per_m=float(fr.pad_damping_Ns_per_m) if pads else 0.0,
+                        b_s=float(b), frame_mode_hz=float(f))
+
+
+class SteadyStateError(RuntimeError):
+    """Newton's method found no quasi-steady state."""
+
+
+class FullModel:
+    """ẋ = f(x, v_v, u_B) of the full model (module docstring), x = (q, q̇, φ) ∈ R²⁸.
+
+    ``FullModel(params, kinematics=..., friction=..., pads=..., external_Q=..., damping_b=...)``
+    or ``FullModel.from_model(mbs_model)`` (the Exudyn model's own core and matrices).
+    """
+
+    n_state = N_STATE
+
+    def __init__(self, params, *, kinematics: str = "exact", friction: bool = True, pads: bool = True,
+                 lateral_friction: bool | None = None, external_Q=None, damping_b: float | None = None,
+                 u_nominal_V: float | None = None, core: mc.CoreModel | None = None,
+                 matrices: FullMatrices | None = None):
+        self.params = params
+        if core is None:
+            core = mc.core_from_params(params, kinematics=kinematics, circuit="full",
+                                       lateral_friction=lateral_friction)
+            if not friction:
+                core = dataclasses.replace(core, friction_on=False)
+        if core.circuit != "full":
+            raise ValueError(f"FullModel: core.circuit = {core.circuit!r}, the full model needs 'full'")
+        self.core = core
+        self.matrices = mat = matrices if matrices is not None else full_matrices(
+            params, pads=pads, damping_b=damping_b, u_nominal_V=u_nominal_V, core=core)
+        self.K = np.ascontiguousarray(mat.K_total)
+        self.D = np.ascontiguousarray(mat.D_total)
+        self.mass_diag = np.ascontiguousarray(np.diag(mat.M), dtype=float)
+        if not np.allclose(mat.M, np.diag(self.mass_diag), rtol=0.0, atol=0.0):
+            raise ValueError("FullModel: the mass matrix must be diagonal")
+        self.f_ext = np.zeros(12) if external_Q is None else np.asarray(external_Q, dtype=float).reshape(12)
+
+    @classmethod
+    def from_model(cls, model) -> "FullModel":
+        """The plain RHS of an assembled Exudyn ``MbsModel`` (same core and matrices)."""
+        fm = model.__dict__.get("_full_model")
+        if fm is None or fm.core is not model.core:
+            ext = model.options.external_Q
+            fm = cls(model.params, core=model.core, matrices=model.matrices, external_Q=ext)
+            model.__dict__["_full_model"] = fm
+        return fm
+
+    # ---------------------------------------------------------------- evaluation
+    def _split(self, x):
+        x = np.asarray(x, dtype=float)
+        if x.shape != (N_STATE,):
+            raise ValueError(f"x: shape {x.shape}, expected ({N_STATE},) = (q, q̇, φ)")
+        return x[:12], x[12:24], x[24:]
+
+    def rhs(self, x, v_v: float, u_B: float) -> np.ndarray:
+        """ẋ (28,) at constant inputs v_v (m/s), u_B (V)."""
+        q, qd, phi = self._split(x)
+        Q, phidot = mc.evaluate_rates(self.core, np.ascontiguousarray(q), np.ascontiguousarray(qd),
+                                      np.ascontiguousarray(phi), float(v_v), float(u_B), flat=True)
+        out = np.empty(N_STATE)
+        out[:12] = qd
+        out[12:24] = (Q - self.K @ q - self.D @ qd + self.f_ext) / self.mass_diag
+        out[24:] = phidot
+        return out
+
+    def rhs_and_jacobian(self, x, v_v: float, u_B: float):
+        """(ẋ (28,), J (28, 30)): J = ∂ẋ/∂(x, v_v, u_B), exact."""
+        q, qd, phi = self._split(x)
+        Q, phidot, Jc = mc.rates_and_jacobian(self.core, q.reshape(4, 3), qd.reshape(4, 3), phi,
+                                              float(v_v), float(u_B))
+        f = np.empty(N_STATE)
+        f[:12] = qd
+        f[12:24] = (Q.reshape(12) - self.K @ q - self.D @ qd + self.f_ext) / self.mass_diag
+        f[24:] = phidot
+        J = np.zeros((N_STATE, N_STATE + 2))
+        J[:12, 12:24] = np.eye(12)
+        # core columns (q, q̇, φ, v_v, u_B) map one to one onto (x, v_v, u_B)
+        J[12:24, :] = Jc[:12, :] / self.mass_diag[:, None]
+        J[12:24, :12] -= self.K / self.mass_diag[:, None]
+        J[12:24, 12:24] -= self.D / self.mass_diag[:, None]
+        J[24:, :] = Jc[12:, :]
+        return f, J
+
+    def jacobian(self, x, v_v: float, u_B: float) -> np.ndarray:
+        """J (28, 30) = ∂ẋ/∂(x, v_v, u_B): A = J[:, :28], ∂f/∂v_v = J[:, 28], ∂f/∂u_B = J[:, 29]."""
+        return self.rhs_and_jacobian(x, v_v, u_B)[1]
+
+    def state_jacobian(self, x, v_v: float, u_B: float) -> np.ndarray:
+        """A = ∂ẋ/∂x (28, 28)."""
+        return self.jacobian(x, v_v, u_B)[:, :N_STATE]
+
+    # -------------------------------------------------------------- steady state
+    def steady_state(self, v_v: float, u_B: float, x_guess=None, *, tol: float = 1e-13,
+                     max_iter: int = 50) -> np.ndarray:
+        """x₀ with q̇ = 0, q̈ = 0, φ̇ = 0 at constant v_v, u_B (MODEL §7): Newton's method on
+        (M q̈, φ̇) = 0 in (q, φ) with the exact Jacobian, from x_guess (default: centred
+        magnets at the steady flux). Converged when the Newton step is below tol relative to
+        the state scale (q: 1e-4 m, φ: the flux magnitude)."""
+        v_v, u_B = float(v_v), float(u_B)
+        if x_guess is None:
+            phi0 = mc.steady_flux(self.core, np.zeros((4, 3)), v_v, u_B)
+            x = np.concatenate([np.zeros(24), phi0])
+        else:
+            x = np.array(x_guess, dtype=float).reshape(N_STATE)
+            x[12:24] = 0.0
+        idx = np.r_[0:12, 24:28]
+        scale = np.concatenate([np.full(12, 1e-4), np.full(4, max(float(np.abs(x[24:]).max()), 1e-6))])
+        prev = math.inf
+        for _ in range(max_iter):
+            f, J = self.rhs_and_jacobian(x, v_v, u_B)
+            r = f[np.r_[12:24, 24:28]]
+            A = J[np.r_[12:24, 24:28]][:, idx]
+            if not (np.all(np.isfinite(r)) and np.all(np.isfinite(A))):
+                break
+            try:
+                dx = np.linalg.solve(A, -r)
+            except np.linalg.LinAlgError:
+                break
+            x[idx] += dx
+            step = float(np.max(np.abs(dx) / scale))
+            if step < tol or (step < 1e-9 and step > 0.5 * prev):   # converged / at the round-off floor
+                return x
+            prev = step
+            if not np.all(np.isfinite(x)) or np.max(np.abs(x[idx]) / scale) > 1e6:
+                break
+        res = np.abs(self.rhs(x, v_v, u_B)[np.r_[12:24, 24:28]] * np.concatenate([self.mass_diag, np.ones(4)]))
+        raise SteadyStateError(f"quasi-steady state at v_v = {v_v:g} m/s, u_B = {u_B:g} V not found "
+                               f"(Newton, residual {np.max(res) if np.all(np.isfinite(res)) else float('nan'):.3g})")
