@@ -42,7 +42,7 @@ from exudyn.itemInterface import (
 )
 
 from mtb_mbs.model import core as mc
-from mtb_mbs.mbs.full_rhs import frame_damping_coefficient, full_matrices  # noqa: F401 (re-export)
+from mtb_mbs.model.derived import frame_matrices
 
 _CUR = exu.ConfigurationType.Current
 FRAMES = ("condensed", "beams")
@@ -130,20 +130,19 @@ class MbsModel:
         phi0 = np.asarray(phi0, dtype=float).reshape(4)
 
         # frame mode for b: the magnets attracted, lateral magnetic stiffness at the drive's flux
-        self.matrices = mat = full_matrices(params, pads=opt.pads, damping_b=damping_b,
-                                            u_nominal_V=drive.u_on_V, core=self.core_nofriction)
+        self.matrices = mat = frame_matrices(params, u_B_V=drive.u_on_V, pads=opt.pads, damping_b=damping_b)
         self.K_f = mat.K_f
         self.pad_rows = mat.pad_rows
-        self.k_pad = mat.k_pad_N_per_m
-        self.d_pad = mat.d_pad_Ns_per_m
+        self.k_pad = float(params.frame.pad_stiffness_N_per_m) if opt.pads else 0.0
+        self.d_pad = float(params.frame.pad_damping_Ns_per_m) if opt.pads else 0.0
         self.K_pad = mat.K_pad
         self.D_pad = mat.D_pad
         self.M = mat.M
         self.mass_diag = np.diag(self.M).copy()
         self.b = mat.b_s
-        self.frame_mode_hz = mat.frame_mode_hz
-        self.K_total = mat.K_total
-        self.D_total = mat.D_total
+        self.frame_mode_hz = mat.f_mode_hz
+        self.K_total = mat.K
+        self.D_total = mat.D
 
         self.n_eval = 0
         self._cache_key = None

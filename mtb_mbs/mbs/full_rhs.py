@@ -7,10 +7,10 @@ velocities, the four magnet fluxes. The same equations as the Exudyn assembly
     M q̈ = −(K_f + K_pad) q − (b K_f + D_pad) q̇ + Q(q, q̇, φ, v_v) + f_ext
     φ̇  = φ̇(q, φ, v_v, u_B)
 
-M = diag(m, m, I_zz) per corner (``geometry.modal.mass_matrix``), K_f the condensed
-frame stiffness (``geometry.frame_fe``), pads K_pad = k_pad PᵀP, D_pad = d_pad PᵀP,
-b = 2ζ/ω at the frame's second asymmetric mode with the magnets attracted at v = 0
-(MODEL §2); Q and φ̇ from ``model.core`` (exact or linear kinematics, full circuit).
+M = diag(m, m, I_zz) per corner, K_f the condensed frame stiffness, pads K_pad = k_pad PᵀP,
+D_pad = d_pad PᵀP, b = 2ζ/ω at the frame's second asymmetric mode with the magnets
+attracted at v = 0 (MODEL §2): ``model.derived.frame_matrices``; Q and φ̇ from
+``model.core`` (exact or linear kinematics, full circuit).
 
 :class:`FullModel` gives ``rhs(x, v_v, u_B)`` and the exact ``jacobian(x, v_v, u_B)``
 (analytic, ``model.core.rates_and_jacobian``), shape (28, 30): ∂f/∂x, then the
@@ -21,77 +21,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from mtb_mbs.model import core as mc
+from mtb_mbs.model.derived import FrameMatrices, frame_matrices
 
 N_STATE = 28
-
-
-@dataclass(frozen=True)
-class FullMatrices:
-    """Mechanical matrices of the full model (12 corner coordinates)."""
-
-    M: np.ndarray            # (12, 12) diagonal mass matrix
-    K_f: np.ndarray          # condensed frame stiffness
-    pad_rows: np.ndarray     # (2, 12) pad displacement rows P
-    k_pad_N_per_m: float
-    d_pad_Ns_per_m: float
-    b_s: float               # stiffness-proportional damping factor b = 2ζ/ω
-    frame_mode_hz: float     # the mode that set b (nan if b was given)
-
-    @property
-    def K_pad(self) -> np.ndarray:
-        return self.k_pad_N_per_m * (self.pad_rows.T @ self.pad_rows)
-
-    @property
-    def D_pad(self) -> np.ndarray:
-        return self.d_pad_Ns_per_m * (self.pad_rows.T @ self.pad_rows)
-
-    @property
-    def K_total(self) -> np.ndarray:
-        return self.K_f + self.K_pad
-
-    @property
-    def D_total(self) -> np.ndarray:
-        return self.b_s * self.K_f + self.D_pad
-
-
-def frame_damping_coefficient(params, K_extra=None) -> tuple[float, float]:
-    """b = 2ζ/ω at the frame's second asymmetric mode (MODEL §2 [choice]); returns (b, f_Hz)."""
-    from geometry.modal import frame_modes
-
-    fm = frame_modes(params.frame, K_extra=K_extra)
-    f = float(fm.freq_hz[fm.second_asymmetric()])
-    return 2.0 * float(params.damping.modal_damping_ratio) / (2.0 * math.pi * f), f
-
-
-def full_matrices(params, *, pads: bool = True, damping_b: float | None = None,
-                  u_nominal_V: float | None = None, core: mc.CoreModel | None = None) -> FullMatrices:
-    """The matrices of the full model. b from the frame mode with the magnets attracted
-    (lateral magnetic stiffness at the steady flux of u_nominal_V, default the supply
-    voltage, at v = 0) unless ``damping_b`` is given."""
-    from geometry.frame_fe import frame_stiffness
-    from geometry.modal import mass_matrix
-
-    fr = params.frame
-    fs = frame_stiffness(fr)
-    if damping_b is None:
-        c0 = mc.core_from_params(params) if core is None else core
-        c0 = dataclasses.replace(c0, friction_on=False)
-        u = float(params.supply.u_B_V) if u_nominal_V is None else float(u_nominal_V)
-        phi_nom = mc.steady_flux(c0, np.zeros((4, 3)), 0.0, u)
-        K_mag = mc.magnetic_lateral_stiffness(c0, phi_nom, 0.0)
-        b, f = frame_damping_coefficient(params, K_extra=K_mag)
-    else:
-        b, f = float(damping_b), float("nan")
-    return FullMatrices(M=np.asarray(mass_matrix(fr), dtype=float), K_f=np.asarray(fs.K, dtype=float),
-                        pad_rows=np.asarray(fs.pad_rows, dtype=float),
-                        k_pad_N_per_m=float(fr.pad_stiffness_N_per_m) if pads else 0.0,
-                        d_pad_Ns_per_m=float(fr.pad_damping_Ns_per_m) if pads else 0.0,
-                        b_s=float(b), frame_mode_hz=float(f))
 
 
 class SteadyStateError(RuntimeError):
@@ -110,7 +46,7 @@ class FullModel:
     def __init__(self, params, *, kinematics: str = "exact", friction: bool = True, pads: bool = True,
                  lateral_friction: bool | None = None, external_Q=None, damping_b: float | None = None,
                  u_nominal_V: float | None = None, core: mc.CoreModel | None = None,
-                 matrices: FullMatrices | None = None):
+                 matrices: FrameMatrices | None = None):
         self.params = params
         if core is None:
             core = mc.core_from_params(params, kinematics=kinematics, circuit="full",
@@ -120,10 +56,10 @@ class FullModel:
         if core.circuit != "full":
             raise ValueError(f"FullModel: core.circuit = {core.circuit!r}, the full model needs 'full'")
         self.core = core
-        self.matrices = mat = matrices if matrices is not None else full_matrices(
-            params, pads=pads, damping_b=damping_b, u_nominal_V=u_nominal_V, core=core)
-        self.K = np.ascontiguousarray(mat.K_total)
-        self.D = np.ascontiguousarray(mat.D_total)
+        self.matrices = mat = matrices if matrices is not None else frame_matrices(
+            params, u_B_V=u_nominal_V, pads=pads, damping_b=damping_b)
+        self.K = np.ascontiguousarray(mat.K)
+        self.D = np.ascontiguousarray(mat.D)
         self.mass_diag = np.ascontiguousarray(np.diag(mat.M), dtype=float)
         if not np.allclose(mat.M, np.diag(self.mass_diag), rtol=0.0, atol=0.0):
             raise ValueError("FullModel: the mass matrix must be diagonal")

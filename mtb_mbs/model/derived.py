@@ -52,20 +52,36 @@ class FrameMatrices:
     def D(self) -> np.ndarray:
         return self.b_s * self.K_f + self.D_pad
 
+    @property
+    def K(self) -> np.ndarray:
+        """K_f + K_pad (the elastic frame on its pads)."""
+        return self.K_f + self.K_pad
 
-def frame_matrices(p: BrakeParams) -> FrameMatrices:
-    """Assemble the frame matrices; b = 2ζ/ω at the second asymmetric mode."""
+
+def frame_matrices(p: BrakeParams, *, u_B_V: float | None = None, pads: bool = True,
+                   damping_b: float | None = None) -> FrameMatrices:
+    """Assemble the frame matrices; b = 2ζ/ω at the second asymmetric mode with the magnets
+    attracted (lateral magnetic stiffness at the steady flux of u_B_V, default the supply
+    voltage, centred magnets, v = 0) unless ``damping_b`` is given (f_mode_hz then nan).
+    pads=False: no transmission pads (K_pad = D_pad = 0; static checks on K_f alone)."""
     from geometry.modal import mass_matrix
 
     fs = frame_stiffness(p.frame)
-    core, phi, _ = reference_state(p)
+    core = mc.core_from_params(p)
+    phi = mc.steady_flux(core, np.zeros((4, 3)), 0.0, p.supply.u_B_V if u_B_V is None else float(u_B_V))
     K_mag = mc.magnetic_lateral_stiffness(core, phi)
-    modes = frame_modes(p.frame, K_extra=K_mag, fs=fs)
-    f = float(modes.freq_hz[modes.second_asymmetric()])
-    b = 2.0 * p.damping.modal_damping_ratio / (2 * np.pi * f)
-    return FrameMatrices(M=mass_matrix(p.frame), K_f=fs.K, K_pad=pad_stiffness(p.frame, fs),
-                         D_pad=pad_stiffness(p.frame, fs, damping=True), pad_rows=fs.pad_rows,
-                         K_mag=K_mag, b_s=b, f_mode_hz=f)
+    if damping_b is None:
+        modes = frame_modes(p.frame, K_extra=K_mag, fs=fs)
+        f = float(modes.freq_hz[modes.second_asymmetric()])
+        b = 2.0 * p.damping.modal_damping_ratio / (2 * np.pi * f)
+    else:
+        b, f = float(damping_b), float("nan")
+    K_pad = pad_stiffness(p.frame, fs)
+    D_pad = pad_stiffness(p.frame, fs, damping=True)
+    if not pads:
+        K_pad, D_pad = np.zeros_like(K_pad), np.zeros_like(D_pad)
+    return FrameMatrices(M=mass_matrix(p.frame), K_f=fs.K, K_pad=K_pad, D_pad=D_pad, pad_rows=fs.pad_rows,
+                         K_mag=K_mag, b_s=float(b), f_mode_hz=f)
 
 
 def derived(p: BrakeParams) -> dict:
