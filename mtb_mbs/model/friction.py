@@ -133,18 +133,11 @@ def dmu_k(kind, p0, p1, p2, p3, v):
 
 
 @njit
-def _dmu_arr(kind, p0, p1, p2, p3, v):
+def _mu_arr(kind, p0, p1, p2, p3, v, order):
+    """μ (order 0) or dμ/d|v| (order 1) of a kernel law at every speed of v."""
     out = np.empty(v.size)
     for i in range(v.size):
-        out[i] = dmu_k(kind, p0, p1, p2, p3, v[i])
-    return out
-
-
-@njit
-def _mu_arr(kind, p0, p1, p2, p3, v):
-    out = np.empty(v.size)
-    for i in range(v.size):
-        out[i] = mu_k(kind, p0, p1, p2, p3, v[i])
+        out[i] = mu_k(kind, p0, p1, p2, p3, v[i]) if order == 0 else dmu_k(kind, p0, p1, p2, p3, v[i])
     return out
 
 
@@ -152,14 +145,14 @@ def _law_mu(law, v):
     """Vectorized μ(v) of a closed-form law through :func:`mu_k`."""
     shape, (vf,) = flat(v)
     p = law.mu_params
-    return unflat(_mu_arr(law.mu_kind, p[0], p[1], p[2], p[3], vf), shape)
+    return unflat(_mu_arr(law.mu_kind, p[0], p[1], p[2], p[3], vf, 0), shape)
 
 
 def _law_dmu(law, v):
     """Vectorized dμ/d|v| of a closed-form law through :func:`dmu_k`."""
     shape, (vf,) = flat(v)
     p = law.mu_params
-    return unflat(_dmu_arr(law.mu_kind, p[0], p[1], p[2], p[3], vf), shape)
+    return unflat(_mu_arr(law.mu_kind, p[0], p[1], p[2], p[3], vf, 1), shape)
 
 
 @njit
