@@ -10,6 +10,9 @@ from dataclasses import dataclass, fields
 MU0 = 4e-7 * 3.141592653589793  # vacuum permeability, H/m (the 1e-9 revision is irrelevant here)
 
 
+MOTIONAL_SPEEDS = ("vehicle", "sliding")
+
+
 class ElectromagneticsError(ValueError):
     """A parameter of the electromagnetic model is out of its allowed range."""
 
@@ -58,6 +61,9 @@ class MagnetCircuit:
     v_e_m_per_s: velocity scale of the motional eddy MMF.
     lead_decay: motional weights w_e ∝ exp(−lead_decay·e/(n_e−1)), mean 1
         (0: uniform; larger: the leading element loses more flux).
+    motional_speed: the speed R_v is evaluated at: "vehicle" (R_v(v_v), the same
+        for all elements) or "sliding" (R_v(|v_r,e|) per element: the rail's speed
+        relative to each element, so that the element's vibration modulates its flux).
     """
 
     turns: float = 320.0
@@ -66,6 +72,7 @@ class MagnetCircuit:
     Rv_inf_per_H: float = 1.4e4
     v_e_m_per_s: float = 15.0
     lead_decay: float = 1.6
+    motional_speed: str = "vehicle"
     _section = "magnet"
 
     def __post_init__(self):
@@ -75,6 +82,9 @@ class MagnetCircuit:
         _check(self, "Rv_inf_per_H", 0.0, 1e8, lo_open=False)
         _check(self, "v_e_m_per_s", 0.0, 1e3)
         _check(self, "lead_decay", 0.0, 20.0, lo_open=False)
+        if self.motional_speed not in MOTIONAL_SPEEDS:
+            raise ElectromagneticsError(f"magnet.motional_speed = {self.motional_speed!r}: must be one of "
+                                        f"{', '.join(MOTIONAL_SPEEDS)}")
 
 
 @dataclass(frozen=True)

@@ -104,12 +104,20 @@ class ElementLayout:
     elements share the rest of the magnet length (minus the n_e − 1 gaps
     `gap_m`) equally; with n_e = 2 the two endpieces must cover the magnet
     (endpiece_length_m = (L − gap_m)/2). Effective pole area A_e = pole_width_m · length_e.
+
+    intermediate_clearance: the n_e − 2 intermediate elements sit in the magnet
+    body with lateral (and vertical) clearance (thesis §3.2, Paper E): they stay
+    aligned on the rail head, so they see no lateral offset of the air gap from
+    the magnet's motion and transmit no lateral force (no lateral friction, no
+    self-centring force); they carry the longitudinal friction into the body.
+    False: every element is rigidly fixed to the magnet body.
     """
 
     n_e: int = 5
     endpiece_length_m: float = 0.15
     gap_m: float = 0.01
     pole_width_m: float = 0.0325
+    intermediate_clearance: bool = False
     _section = "elements"
 
     def __post_init__(self):
@@ -118,6 +126,8 @@ class ElementLayout:
         _check(self, "endpiece_length_m", 0.0, 5.0)
         _check(self, "gap_m", 0.0, 1.0, lo_open=False)
         _check(self, "pole_width_m", 0.0, 0.5)
+        if not isinstance(self.intermediate_clearance, (bool, np.bool_)):
+            raise GeometryError(f"elements.intermediate_clearance = {self.intermediate_clearance!r}: must be true or false")
 
 
 # Calibrated reference sections (geometry.modal.calibration_report): with the attachments below the
@@ -214,12 +224,20 @@ def conn_beam_attachments(frame: FrameLayout) -> np.ndarray:
 
 @dataclass(frozen=True)
 class ElementArrays:
-    """Per-element arrays of one magnet, each (n_e,), front first (xi descending)."""
+    """Per-element arrays of one magnet, each (n_e,), front first (xi descending).
+
+    clearance: True for elements held with lateral clearance (ElementLayout.intermediate_clearance).
+    """
 
     xi_m: np.ndarray
     eta_m: np.ndarray
     length_m: np.ndarray
     area_m2: np.ndarray
+    clearance: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.clearance is None:
+            object.__setattr__(self, "clearance", np.zeros(np.asarray(self.xi_m).shape, dtype=bool))
 
 
 def element_lengths(frame: FrameLayout, elements: ElementLayout) -> np.ndarray:
@@ -253,4 +271,8 @@ def element_layout_arrays(frame: FrameLayout, elements: ElementLayout) -> Elemen
     xi = starts - 0.5 * lengths
     if n == 2:  # elements at the two ends of the magnet
         xi = np.array([front - 0.5 * lengths[0], -front + 0.5 * lengths[1]])
-    return ElementArrays(xi_m=xi, eta_m=np.zeros(n), length_m=lengths, area_m2=elements.pole_width_m * lengths)
+    clearance = np.zeros(n, dtype=bool)
+    if elements.intermediate_clearance:
+        clearance[1:-1] = True  # the endpieces are fixed to the magnet body
+    return ElementArrays(xi_m=xi, eta_m=np.zeros(n), length_m=lengths, area_m2=elements.pole_width_m * lengths,
+                         clearance=clearance)

@@ -47,6 +47,7 @@ from .friction import dmu_k, friction_force, friction_force_x, mu_k, regularized
 from .params import BrakeParams
 
 KINEMATICS = ("exact", "linear")
+MOTIONAL_SPEEDS = ("vehicle", "sliding")
 CIRCUITS = ("full", "quarter")
 
 
@@ -56,7 +57,12 @@ class ContactSet:
 
     xi_m, eta_m: body coordinates of the contact points; area_m2: effective pole
     areas A_e; R_fe_per_H: iron reluctance of each branch; w_motional: weights of
-    the motional eddy MMF; preload_N: non-magnetic normal force share.
+    the motional eddy MMF; preload_N: non-magnetic normal force share;
+    clearance: True for an element held with lateral clearance (it stays aligned
+    on the rail head: no lateral air-gap offset, no lateral velocity relative to
+    the rail, no lateral force on the magnet; ElementLayout.intermediate_clearance);
+    friction_class: index into CoreModel.laws (0: friction.characteristic,
+    1: the endpieces' own friction.endpiece_characteristic).
     """
 
     xi_m: np.ndarray
@@ -65,10 +71,18 @@ class ContactSet:
     R_fe_per_H: np.ndarray
     w_motional: np.ndarray
     preload_N: np.ndarray
+    clearance: np.ndarray | None = None
+    friction_class: np.ndarray | None = None
 
     def __post_init__(self):
         n = np.asarray(self.xi_m).shape
-        for name in ("eta_m", "area_m2", "R_fe_per_H", "w_motional", "preload_N"):
+        if self.clearance is None:
+            object.__setattr__(self, "clearance", np.zeros(n, dtype=bool))
+        if self.friction_class is None:
+            object.__setattr__(self, "friction_class", np.zeros(n, dtype=np.int64))
+        object.__setattr__(self, "clearance", np.asarray(self.clearance, dtype=bool))
+        object.__setattr__(self, "friction_class", np.asarray(self.friction_class, dtype=np.int64))
+        for name in ("eta_m", "area_m2", "R_fe_per_H", "w_motional", "preload_N", "clearance", "friction_class"):
             if np.asarray(getattr(self, name)).shape != n:
                 raise ValueError(f"ContactSet.{name}: shape {np.asarray(getattr(self, name)).shape} != {n}")
         if np.any(np.asarray(self.area_m2) <= 0):
@@ -85,10 +99,16 @@ class ContactSet:
         iron reluctances combine in parallel, the contact point is the area
         centroid, the motional weight is area-weighted (exact for R_e ∝ 1/A_e),
         the preloads add. Used by the corner and the one-contact models (MODEL §6).
+        The members of a group must share their clearance and friction class.
         """
-        xi, eta, A, Rfe, w, pre = [], [], [], [], [], []
+        xi, eta, A, Rfe, w, pre, clr, fcl = [], [], [], [], [], [], [], []
         for g in groups:
             g = np.asarray(g, dtype=int)
+            for name, arr, out in (("clearance", self.clearance, clr), ("friction_class", self.friction_class, fcl)):
+                if np.unique(arr[g]).size != 1:
+                    raise ValueError(f"ContactSet.condensed: contacts {g.tolist()} differ in {name} "
+                                     f"({arr[g].tolist()}); only alike contacts can be condensed")
+                out.append(arr[g][0])
             a = self.area_m2[g]
             A.append(a.sum())
             xi.append(np.sum(a * self.xi_m[g]) / a.sum())
@@ -97,7 +117,8 @@ class ContactSet:
             w.append(np.sum(a * self.w_motional[g]) / a.sum())
             pre.append(self.preload_N[g].sum())
         f = lambda v: np.asarray(v, dtype=float)  # noqa: E731
-        return ContactSet(f(xi), f(eta), f(A), f(Rfe), f(w), f(pre))
+        return ContactSet(f(xi), f(eta), f(A), f(Rfe), f(w), f(pre), np.asarray(clr, dtype=bool),
+                          np.asarray(fcl, dtype=np.int64))
 
 
 def contacts_from_params(p: BrakeParams) -> ContactSet:
@@ -111,6 +132,9 @@ def contacts_from_params(p: BrakeParams) -> ContactSet:
         R_fe_per_H=iron_reluctances(area, p.magnet),
         w_motional=motional_weights(area.size, p.magnet.lead_decay),
         preload_N=p.preload_N * area / area.sum(),
+        clearance=np.asarray(arr.clearance, dtype=bool),
+        friction_class=np.array([1 if (p.friction.per_element and e in (0, area.size - 1)) else 0
+                                 for e in range(area.size)], dtype=np.int64),
     )
 
 
@@ -128,12 +152,30 @@ class CoreModel:
     kinematics: str = "exact"
     circuit: str = "full"
     friction_on: bool = True
+    endpiece_law: Any = None  # friction class 1 (None: the endpieces use `law`)
+    motional_speed: str = "vehicle"
 
     def __post_init__(self):
         if self.kinematics not in KINEMATICS:
             raise ValueError(f"kinematics = {self.kinematics!r}: allowed {KINEMATICS}")
         if self.circuit not in CIRCUITS:
             raise ValueError(f"circuit = {self.circuit!r}: allowed {CIRCUITS}")
+        if self.motional_speed not in MOTIONAL_SPEEDS:
+            raise ValueError(f"motional_speed = {self.motional_speed!r}: allowed {MOTIONAL_SPEEDS}")
+        fc = self.contacts.friction_class
+        if fc.size and (fc.min() < 0 or fc.max() >= len(self.laws)):
+            raise ValueError(f"contacts.friction_class {fc.tolist()}: needs laws for classes 0..{fc.max()} "
+                             f"(CoreModel.laws has {len(self.laws)})")
+
+    @property
+    def laws(self) -> tuple:
+        """Law of each friction class: (law, endpiece law)."""
+        return (self.law, self.law if self.endpiece_law is None else self.endpiece_law)
+
+    @property
+    def contact_laws(self) -> tuple:
+        """Friction law of every contact (n_c,)."""
+        return tuple(self.laws[int(c)] for c in self.contacts.friction_class)
 
     @property
     def n_magnets(self) -> int:
@@ -155,6 +197,8 @@ def core_from_params(p: BrakeParams, *, kinematics: str = "exact", circuit: str 
         kinematics=kinematics,
         circuit=circuit,
         friction_on=friction_on,
+        endpiece_law=p.friction.endpiece_law if p.friction.per_element else None,
+        motional_speed=p.magnet.motional_speed,
     )
 
 
@@ -182,23 +226,32 @@ class CoreEval:
 
 
 # ---------------------------------------------------------------- jitted kernels
-# A CoreModel resolved for the kernels ("pack"): geo (6, n_c) rows xi, eta,
-# area, R_fe, w, preload; par (17,) floats; flags (4,) ints.
+# A CoreModel resolved for the kernels ("pack"): geo (12, n_c) rows xi, eta,
+# area, R_fe, w, preload, clearance (0/1), friction-law kind and its 4
+# parameters (friction.mu_k) per contact; par (17,) floats; flags (5,) ints.
 _P_S0, _P_SH, _P_YH, _P_RVINF, _P_VE, _P_N, _P_G, _P_R14, _P_R23, _P_RW, _P_FRAC, _P_REL, _P_EPS = range(13)
-_P_LAW = 13  # 4 parameters of friction.mu_k
-_F_KIN, _F_CIRC, _F_FRIC, _F_LAW = range(4)  # kinematics 0 exact/1 linear; circuit 0 full/1 quarter;
-# friction 0 off/1 in-plane/2 x-only; law kind of friction.mu_k, -1: μ evaluated in Python (e.g. TabulatedLaw)
+_P_LAW = 13  # 4 parameters of friction.mu_k (the first contact's law; per contact: geo rows _G_LAW..)
+_G_CLR, _G_LAW = 6, 7  # geo rows: clearance flag; law kind, then its 4 parameters
+_F_KIN, _F_CIRC, _F_FRIC, _F_LAW, _F_MOT = range(5)  # kinematics 0 exact/1 linear; circuit 0 full/1 quarter;
+# friction 0 off/1 in-plane/2 x-only; law: 0 kernels per contact (geo rows), -1: μ evaluated in Python
+# (a law without a kernel, e.g. TabulatedLaw); motional speed 0 vehicle / 1 sliding speed of each contact
 
 
 @njit
 def _stage1(geo, par, flags, q, qd, phi, v):
     """Kinematics (MODEL §1), gaps, reluctances, fluxes, magnetic forces (§3),
-    relative velocities and the slip speed the friction law sees, per contact."""
+    relative velocities and the slip speed the friction law sees, per contact.
+
+    A contact with clearance (geo row _G_CLR) stays aligned on the rail head:
+    Δy = 0 and no lateral velocity relative to the rail (v_r,y = 0). With the
+    motional speed "sliding" the motional eddy MMF of contact e is
+    w_e R_v(slip_e) φ instead of w_e R_v(v_v) φ (MEC of electromagnetics.mec
+    with the per-branch products w_e R_v,e)."""
     m = q.shape[0]
     n = geo.shape[1]
-    xi, eta, area, Rfe, w, pre = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
+    xi, eta, area, Rfe, w, pre, clr = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5], geo[_G_CLR]
     s0, sh, yh = par[_P_S0], par[_P_SH], par[_P_YH]
-    kin, fric = flags[_F_KIN], flags[_F_FRIC]
+    kin, fric, mot = flags[_F_KIN], flags[_F_FRIC], flags[_F_MOT]
     dy = np.empty((m, n))
     gap = np.empty((m, n))
     R = np.empty((m, n))
@@ -212,6 +265,7 @@ def _stage1(geo, par, flags, q, qd, phi, v):
     rho_x = np.empty((m, n))
     rho_y = np.empty((m, n))
     slip = np.empty((m, n))
+    wR = np.empty(n)
     for j in range(m):
         y, psi = q[j, 1], q[j, 2]
         xd, yd, psid = qd[j, 0], qd[j, 1], qd[j, 2]
@@ -231,35 +285,43 @@ def _stage1(geo, par, flags, q, qd, phi, v):
                 dy[j, e] = y + eta[e] + xi[e] * psi
                 ud[j, e, 0] = xd - eta[e] * psid
                 ud[j, e, 1] = yd + xi[e] * psid
+            if clr[e] != 0.0:  # aligned on the rail head (lateral clearance to the body)
+                dy[j, e] = 0.0
+                ud[j, e, 1] = 0.0
             rho_x[j, e] = rx
             rho_y[j, e] = ry
             gap[j, e] = air_gap_k(dy[j, e], 0.0, s0, sh, yh)
             R[j, e] = element_reluctance_k(gap[j, e], area[e], Rfe[e])
-        Rv = motional_reluctance_k(vj, par[_P_RVINF], par[_P_VE])
-        R_eff[j] = effective_reluctance_k(R[j], w, Rv)
-        for e in range(n):
-            phi_e[j, e] = element_flux_k(phi[j], R[j, e], w[e], Rv, R_eff[j])
-            F_z[j, e] = attraction_k(phi_e[j, e], area[e])
-            F_y[j, e] = lateral_force_k(F_z[j, e], dy[j, e], sh, yh)
-            F_N[j, e] = F_z[j, e] + pre[e]
             v_r[j, e, 0] = ud[j, e, 0] + vj
             v_r[j, e, 1] = ud[j, e, 1]
             if fric == 1:
                 slip[j, e] = math.hypot(v_r[j, e, 0], v_r[j, e, 1])
             else:
                 slip[j, e] = abs(v_r[j, e, 0])
+        Rv = motional_reluctance_k(vj, par[_P_RVINF], par[_P_VE])
+        for e in range(n):
+            if mot == 1:
+                wR[e] = w[e] * motional_reluctance_k(slip[j, e], par[_P_RVINF], par[_P_VE])
+            else:
+                wR[e] = w[e] * Rv
+        R_eff[j] = effective_reluctance_k(R[j], wR, 1.0)
+        for e in range(n):
+            phi_e[j, e] = element_flux_k(phi[j], R[j, e], wR[e], 1.0, R_eff[j])
+            F_z[j, e] = attraction_k(phi_e[j, e], area[e])
+            F_y[j, e] = lateral_force_k(F_z[j, e], dy[j, e], sh, yh)
+            F_N[j, e] = F_z[j, e] + pre[e]
     return dy, gap, R, R_eff, phi_e, F_z, F_y, F_N, ud, v_r, rho_x, rho_y, slip
 
 
 @njit
-def _mu(par, flags, slip):
-    """μ at the slip speeds for a law with a kernel (friction.mu_k)."""
+def _mu(geo, flags, slip):
+    """μ at the slip speeds, each contact with its own kernel law (friction.mu_k)."""
     mu = np.zeros(slip.shape)
     if flags[_F_FRIC] != 0:
-        kind = flags[_F_LAW]
-        p0, p1, p2, p3 = par[_P_LAW], par[_P_LAW + 1], par[_P_LAW + 2], par[_P_LAW + 3]
-        for j in range(slip.shape[0]):
-            for e in range(slip.shape[1]):
+        for e in range(slip.shape[1]):
+            kind = int(geo[_G_LAW, e])
+            p0, p1, p2, p3 = geo[_G_LAW + 1, e], geo[_G_LAW + 2, e], geo[_G_LAW + 3, e], geo[_G_LAW + 4, e]
+            for j in range(slip.shape[0]):
                 mu[j, e] = mu_k(kind, p0, p1, p2, p3, slip[j, e])
     return mu
 
@@ -306,7 +368,7 @@ def _stage2(par, flags, phi, u, mu, F_y, F_N, ud, v_r, rho_x, rho_y, R_eff):
 @njit
 def _evaluate_kernel(geo, par, flags, q, qd, phi, v, u):
     dy, gap, R, R_eff, phi_e, F_z, F_y, F_N, ud, v_r, rho_x, rho_y, slip = _stage1(geo, par, flags, q, qd, phi, v)
-    mu = _mu(par, flags, slip)
+    mu = _mu(geo, flags, slip)
     F_R, F_point, Q, P, phidot, i = _stage2(par, flags, phi, u, mu, F_y, F_N, ud, v_r, rho_x, rho_y, R_eff)
     return dy, gap, R, R_eff, phi_e, F_z, F_y, F_N, ud, v_r, F_R, F_point, Q, phidot, i, P
 
@@ -314,7 +376,7 @@ def _evaluate_kernel(geo, par, flags, q, qd, phi, v, u):
 @njit
 def _rates_kernel(geo, par, flags, q, qd, phi, v, u):
     dy, gap, R, R_eff, phi_e, F_z, F_y, F_N, ud, v_r, rho_x, rho_y, slip = _stage1(geo, par, flags, q, qd, phi, v)
-    mu = _mu(par, flags, slip)
+    mu = _mu(geo, flags, slip)
     F_R, F_point, Q, P, phidot, i = _stage2(par, flags, phi, u, mu, F_y, F_N, ud, v_r, rho_x, rho_y, R_eff)
     return Q, phidot
 
@@ -503,8 +565,13 @@ class _Pack:
 
     def __init__(self, core: CoreModel):
         cs = core.contacts
-        self.geo = np.ascontiguousarray(np.stack([np.asarray(a, dtype=float).reshape(-1) for a in (
-            cs.xi_m, cs.eta_m, cs.area_m2, cs.R_fe_per_H, cs.w_motional, cs.preload_N)]))
+        laws = core.contact_laws
+        kinds = [getattr(law, "mu_kind", None) for law in laws]
+        python_mu = any(k is None for k in kinds)
+        law_rows = np.array([[float(k), *law.mu_params] if k is not None else [0.0] * 5
+                             for k, law in zip(kinds, laws)], dtype=float).reshape(-1, 5).T
+        self.geo = np.ascontiguousarray(np.vstack([np.stack([np.asarray(a, dtype=float).reshape(-1) for a in (
+            cs.xi_m, cs.eta_m, cs.area_m2, cs.R_fe_per_H, cs.w_motional, cs.preload_N, cs.clearance)]), law_rows]))
         frac, R_el = quarter_equivalent(core.supply)
         R14, R23 = core.supply.branch_resistances
         mg, ag = core.magnet, core.air_gap
@@ -517,8 +584,8 @@ class _Pack:
             from .friction import _eps
             _eps(core.eps_v_m_per_s)  # the same check as friction_force
         self.flags = np.array([KINEMATICS.index(core.kinematics), CIRCUITS.index(core.circuit), fric,
-                               -1 if kind is None else int(kind)], dtype=np.int64)
-        self.law = core.law if (fric and kind is None) else None  # μ evaluated in Python
+                               -1 if python_mu else 0, MOTIONAL_SPEEDS.index(core.motional_speed)], dtype=np.int64)
+        self.law = laws if (fric and python_mu) else None  # μ evaluated in Python, per contact
         self.m = 4 if core.circuit == "full" else -1
 
 
@@ -527,12 +594,16 @@ def contact_friction(core: CoreModel, v_r, F_N):
     normal forces: in-plane (lateral_friction), x only (minimal model) or off; the same
     selection as the evaluate kernels, for analyses at frozen normal force (energy split)."""
     v_r = np.asarray(v_r, dtype=float)
-    if not core.friction_on:
-        return np.zeros_like(v_r)
-    if core.lateral_friction:
-        return friction_force(v_r, F_N, core.law, core.eps_v_m_per_s)
     F = np.zeros_like(v_r)
-    F[..., 0] = friction_force_x(v_r[..., 0], F_N, core.law, core.eps_v_m_per_s)
+    if not core.friction_on:
+        return F
+    F_N = np.broadcast_to(np.asarray(F_N, dtype=float), v_r.shape[:-1])
+    clr = core.contacts.clearance
+    for e, law in enumerate(core.contact_laws):  # contacts on the last axis but one
+        if core.lateral_friction and not clr[e]:
+            F[..., e, :] = friction_force(v_r[..., e, :], F_N[..., e], law, core.eps_v_m_per_s)
+        else:  # x only: no lateral friction (minimal model) or an element aligned on the rail head
+            F[..., e, 0] = friction_force_x(v_r[..., e, 0], F_N[..., e], law, core.eps_v_m_per_s)
     return F
 
 
@@ -565,7 +636,9 @@ def _two_pass(pk: _Pack, q, qd, phi, v, u):
     """Both stages with μ evaluated in Python (laws without a kernel)."""
     s1 = _stage1(pk.geo, pk.par, pk.flags, q, qd, phi, v)
     dy, gap, R, R_eff, phi_e, F_z, F_y, F_N, ud, v_r, rho_x, rho_y, slip = s1
-    mu = np.ascontiguousarray(np.broadcast_to(np.asarray(pk.law.mu(slip), dtype=float), slip.shape))
+    mu = np.empty(slip.shape)
+    for e, law in enumerate(pk.law):
+        mu[:, e] = np.asarray(law.mu(slip[:, e]), dtype=float)
     F_R, F_point, Q, P, phidot, i = _stage2(pk.par, pk.flags, phi, u, mu, F_y, F_N, ud, v_r, rho_x, rho_y, R_eff)
     return dy, gap, R, R_eff, phi_e, F_z, F_y, F_N, ud, v_r, F_R, F_point, Q, phidot, i, P
 
@@ -683,7 +756,7 @@ def magnetic_lateral_stiffness(core: CoreModel, phi, v_v: float = 0.0):
     m = core.n_magnets
     q0 = np.zeros((m, 3))
     ev = evaluate(core, q0, q0, phi, v_v, 0.0)
-    k = ev.F_z * air_gap_dyy(ev.dy, core.air_gap)
+    k = ev.F_z * air_gap_dyy(ev.dy, core.air_gap) * (~core.contacts.clearance)  # aligned elements: none
     K = np.zeros((3 * m, 3 * m))
     for j in range(m):  # the point-spring assembly of geometry, per corner (fluxes may differ)
         K[3 * j:3 * j + 3, 3 * j:3 * j + 3] = corner_lateral_stiffness(core.contacts.xi_m, k[j])[:3, :3]

@@ -43,12 +43,17 @@ class FrictionParams:
         | "stribeck" | "tabulated", with that law's fields).
     eps_v_m_per_s: regularization speed of the Coulomb law (≤ 1e-3 resolves stick).
     lateral: keep the lateral friction component (damping), MODEL §4.
+    endpiece_characteristic: the two endpieces' own characteristic (e.g. weld
+        formations on the endpieces, Paper E), a name or "custom" with the
+        `endpiece_custom` table; "" (default): the endpieces use `characteristic`.
     """
 
     characteristic: str = "dry"
     eps_v_m_per_s: float = 1.0e-3
     lateral: bool = True
     custom: Mapping[str, Any] | None = None
+    endpiece_characteristic: str = ""
+    endpiece_custom: Mapping[str, Any] | None = None
 
     def __post_init__(self):
         if not (isinstance(self.eps_v_m_per_s, (int, float)) and 0 < self.eps_v_m_per_s <= 0.1):
@@ -56,23 +61,52 @@ class FrictionParams:
         from .friction import CHARACTERISTICS
 
         names = sorted(CHARACTERISTICS) + ["custom"]
-        if self.characteristic not in names:
-            raise ParameterError(
-                f"friction.characteristic = {self.characteristic!r}: unknown friction law; allowed: {', '.join(names)}"
-            )
-        if self.characteristic == "custom" and not self.custom:
-            raise ParameterError("friction.characteristic = 'custom' needs a [friction.custom] table")
+        for key, tab in (("characteristic", "custom"), ("endpiece_characteristic", "endpiece_custom")):
+            value = getattr(self, key)
+            if key == "endpiece_characteristic" and value == "":
+                if self.endpiece_custom is not None:
+                    raise ParameterError("friction.endpiece_custom is given but friction.endpiece_characteristic "
+                                         "is not 'custom'")
+                continue
+            if value not in names:
+                allowed = ", ".join(names) + (" or '' (same as friction.characteristic)" if key != "characteristic" else "")
+                raise ParameterError(f"friction.{key} = {value!r}: unknown friction law; allowed: {allowed}")
+            if value == "custom" and not getattr(self, tab):
+                raise ParameterError(f"friction.{key} = 'custom' needs a [friction.{tab}] table")
         if self.custom is not None:
             self.law  # validate now, not at first use
+        if self.endpiece_custom is not None:
+            self.endpiece_law
+
+    @staticmethod
+    def _resolve(name, table, source):
+        from .friction import characteristic, law_from_dict
+
+        if name == "custom":
+            return law_from_dict(dict(table), source=source)
+        return characteristic(name)
 
     @property
     def law(self):
-        """The friction law object (mu(v), dmu_dv(v))."""
-        from .friction import characteristic, law_from_dict
+        """The friction law object (mu(v), dmu_dv(v)) of the brake elements."""
+        return self._resolve(self.characteristic, self.custom, "friction.custom")
 
-        if self.characteristic == "custom":
-            return law_from_dict(dict(self.custom), source="friction.custom")
-        return characteristic(self.characteristic)
+    @property
+    def endpiece_law(self):
+        """The endpieces' law: their own characteristic, or `law`."""
+        if self.endpiece_characteristic == "":
+            return self.law
+        return self._resolve(self.endpiece_characteristic, self.endpiece_custom, "friction.endpiece_custom")
+
+    @property
+    def per_element(self) -> bool:
+        """True when the endpieces have their own characteristic."""
+        return self.endpiece_characteristic != ""
+
+    def element_laws(self, n_e: int) -> tuple:
+        """Law of every element, front endpiece first (n_e,)."""
+        main, end = self.law, self.endpiece_law
+        return tuple(end if e in (0, n_e - 1) else main for e in range(n_e))
 
 
 @dataclass(frozen=True)
@@ -140,8 +174,9 @@ def params_to_dict(p: BrakeParams) -> dict:
     d = _plain(p)
     if d.get("preload_N_per_magnet") is None:
         d.pop("preload_N_per_magnet", None)
-    if d["friction"].get("custom") is None:
-        d["friction"].pop("custom", None)
+    for key in ("custom", "endpiece_custom"):
+        if d["friction"].get(key) is None:
+            d["friction"].pop(key, None)
     return d
 
 
@@ -174,7 +209,7 @@ def _build(cls, base, table: Mapping, source: str, prefix: str):
         if is_dataclass(current):
             changes[key] = _build(type(current), current, value, source, dotted)
             continue
-        if key == "custom":
+        if key == "custom" or key.endswith("_custom"):
             if not isinstance(value, Mapping):
                 raise ParameterError(f"{source}: key '{dotted}' must be a table")
             changes[key] = dict(value)
@@ -233,7 +268,8 @@ def _nest(overrides: Mapping) -> dict:
         if isinstance(value, Mapping) and isinstance(node.get(parts[-1]), dict):
             node[parts[-1]].update(_nest(value))
         else:
-            node[parts[-1]] = _nest(value) if isinstance(value, Mapping) and parts[-1] != "custom" else value
+            is_table = parts[-1] == "custom" or parts[-1].endswith("_custom")
+            node[parts[-1]] = _nest(value) if isinstance(value, Mapping) and not is_table else value
     return out
 
 
@@ -259,10 +295,11 @@ def read_toml(path: str | Path) -> dict:
 
 def _resolve_csv(table: dict, folder: Path) -> dict:
     fr = table.get("friction")
-    if isinstance(fr, dict) and isinstance(fr.get("custom"), dict):
-        csv = fr["custom"].get("csv")
-        if isinstance(csv, str) and not Path(csv).is_absolute():
-            fr["custom"] = dict(fr["custom"], csv=str(folder / csv))
+    for key in ("custom", "endpiece_custom"):
+        if isinstance(fr, dict) and isinstance(fr.get(key), dict):
+            csv = fr[key].get("csv")
+            if isinstance(csv, str) and not Path(csv).is_absolute():
+                fr[key] = dict(fr[key], csv=str(folder / csv))
     return table
 
 

@@ -89,8 +89,15 @@ def one_contact(p: BrakeParams, pivot_xi_m: float | None = None, *,
     ``pivot_xi_m=None`` or ``contact_xi_m`` given: C at the centroid / at
     ``contact_xi_m``.  Without ``motional_eddy`` the motional weight is 0
     (minimal and brake frame model, Papers B-D: transformer eddy currents only).
+    The one contact is rigidly fixed to the magnet (element clearances do not
+    apply); per-element friction laws cannot be condensed into it (ModelError).
     """
     cs = mc.contacts_from_params(p)
+    if np.unique(cs.friction_class).size > 1:
+        raise ModelError("friction.endpiece_characteristic: the endpieces have their own friction law, which the "
+                         "one-contact models (minimal, brake frame) cannot represent; use the corner or the full model")
+    # one rigid contact point per magnet (Papers B-D): element clearances do not apply
+    cs = replace(cs, clearance=np.zeros(cs.n, dtype=bool))
     one = cs.condensed([list(range(cs.n))])
     if contact_xi_m is not None:
         one = replace(one, xi_m=np.array([float(contact_xi_m)]))
