@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from electromagnetics.airgap import air_gap_dy
-from mtb_mbs import model_core as mc
-from mtb_mbs.friction import characteristic
-from mtb_mbs.params import ParameterError, load_params
+from mtb_mbs.model import core as mc
+from mtb_mbs.model.friction import characteristic
+from mtb_mbs.model.params import ParameterError, load_params
 
 V = 3.0  # m/s
 

@@ -87,3 +87,36 @@ def test_core_jacobian_quarter_rows_with_own_inputs(params):
         np.testing.assert_allclose(J[rows, -2:], Jj[:, -2:], rtol=1e-14, atol=0.0)
 
 
+
+
+@pytest.mark.parametrize("kinematics", mc.KINEMATICS)
+@pytest.mark.parametrize("friction", ["lateral", "x-only"])
+@pytest.mark.parametrize("options", [
+    {"elements.intermediate_clearance": True},
+    {"magnet.motional_speed": "sliding", "elements.intermediate_clearance": False},
+    {"magnet.motional_speed": "sliding", "elements.intermediate_clearance": True},
+    {"friction.endpiece_characteristic": "steep2"},
+    {"friction.endpiece_characteristic": "custom",
+     "friction.endpiece_custom": {"law": "tabulated", "v_kmh": [0, 5, 12, 40], "mu": [0.4, 0.3, 0.1, 0.08]}},
+], ids=["clearance", "sliding-mmf", "sliding-mmf+clearance", "endpiece-law", "endpiece-tabulated"])
+def test_core_jacobian_with_contact_options(kinematics, friction, options):
+    """The contact options (aligned intermediate elements, motional MMF at the sliding speed, per-contact
+    friction laws) are mirrored in the analytic Jacobian (8th-order differences, full circuit)."""
+    core = mc.core_from_params(load_params(overrides=options), kinematics=kinematics,
+                               lateral_friction=(friction == "lateral"))
+    m = 4
+    rng = np.random.default_rng(zlib.crc32(f"{kinematics}{friction}{sorted(options)}".encode()))
+    q, qd, phi = _random_state(rng, m)
+    v, u = 2.0 + rng.random(), 110.0
+    Q, phidot, J = mc.rates_and_jacobian(core, q, qd, phi, v, u)
+    x0 = np.concatenate([q.ravel(), qd.ravel(), phi, [v, u]])
+    h = np.concatenate([np.full(3 * m, 1e-5), np.full(3 * m, 1e-2), np.full(m, 1e-4), [1e-2, 1.0]])
+
+    def F(x):
+        Qx, px = mc.evaluate_rates(core, x[:3 * m].reshape(m, 3), x[3 * m:6 * m].reshape(m, 3), x[6 * m:7 * m],
+                                   x[7 * m], x[7 * m + 1])
+        return np.concatenate([Qx.ravel(), px])
+
+    Jfd = np.column_stack([d8(F, x0, np.eye(x0.size)[k], h[k]) for k in range(x0.size)])
+    row_scale = np.abs(Jfd).max(axis=1, keepdims=True) + 1e-300
+    np.testing.assert_array_less(np.abs(J - Jfd) / row_scale, 1e-9)

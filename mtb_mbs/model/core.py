@@ -395,14 +395,14 @@ def _rates_flat_kernel(geo, par, flags, q, qd, phi, v_v, u_B):
 
 
 @njit
-def _dmu(par, flags, slip):
-    """dμ/ds at the slip speeds for a law with a kernel (friction.dmu_k)."""
+def _dmu(geo, flags, slip):
+    """dμ/ds at the slip speeds, each contact with its own kernel law (friction.dmu_k)."""
     dmu = np.zeros(slip.shape)
     if flags[_F_FRIC] != 0:
-        kind = flags[_F_LAW]
-        p0, p1, p2, p3 = par[_P_LAW], par[_P_LAW + 1], par[_P_LAW + 2], par[_P_LAW + 3]
-        for j in range(slip.shape[0]):
-            for e in range(slip.shape[1]):
+        for e in range(slip.shape[1]):
+            kind = int(geo[_G_LAW, e])
+            p0, p1, p2, p3 = geo[_G_LAW + 1, e], geo[_G_LAW + 2, e], geo[_G_LAW + 3, e], geo[_G_LAW + 4, e]
+            for j in range(slip.shape[0]):
                 dmu[j, e] = dmu_k(kind, p0, p1, p2, p3, slip[j, e])
     return dmu
 
@@ -421,10 +421,13 @@ def _tangent(geo, par, flags, q, qd, phi, v, u, s1, mu, dmu, F_R):
     dy, gap, R, R_eff, phi_e, F_z, F_y, F_N, ud, v_r, rho_x, rho_y, slip = s1
     m = q.shape[0]
     n = geo.shape[1]
-    xi, eta, area, w = geo[0], geo[1], geo[2], geo[4]
+    xi, eta, area, w, clr = geo[0], geo[1], geo[2], geo[4], geo[_G_CLR]
     sh, yh = par[_P_SH], par[_P_YH]
-    kin, fric = flags[_F_KIN], flags[_F_FRIC]
+    kin, fric, mot = flags[_F_KIN], flags[_F_FRIC], flags[_F_MOT]
     eps = par[_P_EPS]
+    dvx_e = np.zeros((n, _NL))       # dv_r,x / d(local directions), per contact
+    dvy_e = np.zeros((n, _NL))
+    dwR_e = np.zeros((n, _NL))       # d(w_e R_v,e): vehicle speed (v_v) or sliding speed of contact e
     J = np.zeros((4 * m, 7 * m + 2))
     dz = np.zeros((m, _NL))          # z_j = R_eff,j φ_j (circuit input)
     dR_dy = np.empty(n)              # dR_e/dΔy_e
@@ -447,15 +450,48 @@ def _tangent(geo, par, flags, q, qd, phi, v, u, s1, mu, dmu, F_R):
         Rv = motional_reluctance_k(vj, par[_P_RVINF], par[_P_VE])
         dRv = motional_reluctance_dv_k(vj, par[_P_RVINF], par[_P_VE])
         for e in range(n):
+            aligned = clr[e] != 0.0  # Δy ≡ 0 and v_r,y ≡ 0: no derivative of either
             a_psi[e] = rho_x[j, e] if kin == 0 else xi[e]
-            dR_dy[e] = air_gap_dy_k(dy[j, e], sh, yh) * element_reluctance_ds_k(area[e])
-            wR[e] = w[e] * Rv
+            dR_dy[e] = 0.0 if aligned else air_gap_dy_k(dy[j, e], sh, yh) * element_reluctance_ds_k(area[e])
+            # sliding velocity v_r = u̇ + (v_v, 0)
+            dvx_e[e, :] = 0.0
+            dvy_e[e, :] = 0.0
+            dvx_e[e, _LXD] = 1.0
+            dvx_e[e, _LV] = 1.0
+            if kin == 0:
+                dvx_e[e, _LPSID] = -rho_y[j, e]
+                dvx_e[e, _LPSI] = -psid * rho_x[j, e]
+            else:
+                dvx_e[e, _LPSID] = -eta[e]
+            if not aligned:
+                dvy_e[e, _LYD] = 1.0
+                if kin == 0:
+                    dvy_e[e, _LPSID] = rho_x[j, e]
+                    dvy_e[e, _LPSI] = -psid * rho_y[j, e]
+                else:
+                    dvy_e[e, _LPSID] = xi[e]
+            dwR_e[e, :] = 0.0
+            if mot == 1:  # motional MMF at the contact's slip speed s_e (|v_r| or |v_r,x|, as the friction law)
+                s_e = slip[j, e]
+                wR[e] = w[e] * motional_reluctance_k(s_e, par[_P_RVINF], par[_P_VE])
+                if s_e > 0.0:
+                    c = w[e] * motional_reluctance_dv_k(s_e, par[_P_RVINF], par[_P_VE])
+                    if fric == 1:
+                        gx, gy = v_r[j, e, 0] / s_e, v_r[j, e, 1] / s_e
+                    else:
+                        gx, gy = (1.0 if v_r[j, e, 0] > 0.0 else -1.0), 0.0
+                    for k in range(_NL):
+                        dwR_e[e, k] = c * (gx * dvx_e[e, k] + gy * dvy_e[e, k])
+            else:
+                wR[e] = w[e] * Rv
+                dwR_e[e, _LV] = w[e] * dRv
         effective_reluctance_d_k(R[j], wR, R_eff[j], dRe, dwR)
         dReff[:] = 0.0
         for e in range(n):
             dReff[_LY] += dRe[e] * dR_dy[e]
             dReff[_LPSI] += dRe[e] * dR_dy[e] * a_psi[e]
-            dReff[_LV] += dwR[e] * w[e] * dRv
+            for k in range(_NL):
+                dReff[k] += dwR[e] * dwR_e[e, k]
         dQ[:, :] = 0.0
         for e in range(n):
             # flux, attraction, lateral force, normal force
@@ -465,28 +501,19 @@ def _tangent(geo, par, flags, q, qd, phi, v, u, s1, mu, dmu, F_R):
             dphi_e[_LY] += f_Re * dR_dy[e]
             dphi_e[_LPSI] += f_Re * dR_dy[e] * a_psi[e]
             dphi_e[_LPHI] += f_phi
-            dphi_e[_LV] += f_wR * w[e] * dRv
+            for k in range(_NL):
+                dphi_e[k] += f_wR * dwR_e[e, k]
             cz = attraction_d_k(phi_e[j, e], area[e])
             gy_Fz, gy_dy = lateral_force_d_k(F_z[j, e], dy[j, e], sh, yh)
             for k in range(_NL):
                 dFN[k] = cz * dphi_e[k]
                 dFy[k] = gy_Fz * dFN[k]
-            dFy[_LY] += gy_dy
-            dFy[_LPSI] += gy_dy * a_psi[e]
-            # sliding velocity v_r = u̇ + (v_v, 0)
-            dvx[:] = 0.0
-            dvy[:] = 0.0
-            dvx[_LXD] = 1.0
-            dvy[_LYD] = 1.0
-            dvx[_LV] = 1.0
-            if kin == 0:
-                dvx[_LPSID] = -rho_y[j, e]
-                dvx[_LPSI] = -psid * rho_x[j, e]
-                dvy[_LPSID] = rho_x[j, e]
-                dvy[_LPSI] = -psid * rho_y[j, e]
-            else:
-                dvx[_LPSID] = -eta[e]
-                dvy[_LPSID] = xi[e]
+            if clr[e] == 0.0:
+                dFy[_LY] += gy_dy
+                dFy[_LPSI] += gy_dy * a_psi[e]
+            for k in range(_NL):
+                dvx[k] = dvx_e[e, k]
+                dvy[k] = dvy_e[e, k]
             # friction
             for k in range(_NL):
                 dpx[k] = 0.0
@@ -553,8 +580,8 @@ def _tangent(geo, par, flags, q, qd, phi, v, u, s1, mu, dmu, F_R):
 @njit
 def _rates_jac_kernel(geo, par, flags, q, qd, phi, v, u):
     s1 = _stage1(geo, par, flags, q, qd, phi, v)
-    mu = _mu(par, flags, s1[12])
-    dmu = _dmu(par, flags, s1[12])
+    mu = _mu(geo, flags, s1[12])
+    dmu = _dmu(geo, flags, s1[12])
     F_R, F_point, Q, P, phidot, i = _stage2(par, flags, phi, u, mu, s1[6], s1[7], s1[8], s1[9], s1[10],
                                             s1[11], s1[3])
     return Q, phidot, _tangent(geo, par, flags, q, qd, phi, v, u, s1, mu, dmu, F_R)
@@ -728,8 +755,11 @@ def rates_and_jacobian(core: CoreModel, q, qd, phi, v_v: float, u_B: float):
         return _rates_jac_kernel(pk.geo, pk.par, pk.flags, q, qd, phi, v, u)
     s1 = _stage1(pk.geo, pk.par, pk.flags, q, qd, phi, v)
     slip = s1[12]
-    mu = np.ascontiguousarray(np.broadcast_to(np.asarray(pk.law.mu(slip), dtype=float), slip.shape))
-    dmu = np.ascontiguousarray(np.broadcast_to(np.asarray(pk.law.dmu_dv(slip), dtype=float), slip.shape))
+    mu = np.empty(slip.shape)
+    dmu = np.empty(slip.shape)
+    for e, law in enumerate(pk.law):
+        mu[:, e] = np.asarray(law.mu(slip[:, e]), dtype=float)
+        dmu[:, e] = np.asarray(law.dmu_dv(slip[:, e]), dtype=float)
     F_R, F_point, Q, P, phidot, i = _stage2(pk.par, pk.flags, phi, u, mu, s1[6], s1[7], s1[8], s1[9], s1[10],
                                             s1[11], s1[3])
     return Q, phidot, _tangent(pk.geo, pk.par, pk.flags, q, qd, phi, v, u, s1, mu, dmu, F_R)
