@@ -24,14 +24,81 @@ import math
 
 import numpy as np
 
+from electromagnetics._jit import njit
 from mtb_mbs.model import core as mc
 from mtb_mbs.model.derived import FrameMatrices, frame_matrices
+from mtb_mbs.stability.steady import SteadyStateError as ToolkitSteadyStateError
 
 N_STATE = 28
 
 
-class SteadyStateError(RuntimeError):
-    """Newton's method found no quasi-steady state."""
+@njit
+def _assemble_rhs(x, Q, phidot, K, D, minv, fext, out):
+    """ẋ = (q̇, M⁻¹(Q − K q − D q̇ + f_ext), φ̇) of the 28 states from the core's (Q, φ̇)."""
+    for i in range(12):
+        out[i] = x[12 + i]
+        acc = Q[i] + fext[i]
+        for j in range(12):
+            acc -= K[i, j] * x[j] + D[i, j] * x[12 + j]
+        out[12 + i] = acc * minv[i]
+    for k in range(4):
+        out[24 + k] = phidot[k]
+
+
+@njit
+def _assemble_jac(Jc, K, D, minv, J):
+    """J (28, 30) = ∂ẋ/∂(x, v_v, u_B) from the core's Jacobian Jc (16, 30)."""
+    J[:, :] = 0.0
+    for i in range(12):
+        J[i, 12 + i] = 1.0
+        for c in range(30):
+            J[12 + i, c] = Jc[i, c] * minv[i]
+        for j in range(12):
+            J[12 + i, j] -= K[i, j] * minv[i]
+            J[12 + i, 12 + j] -= D[i, j] * minv[i]
+    for k in range(4):
+        for c in range(30):
+            J[24 + k, c] = Jc[12 + k, c]
+
+
+@njit
+def _inputs(t, drv):
+    """v_v(t) = c₀ + c₁ t, u_B constant on a smooth segment of the drive: drv = (c₀, c₁, u_B)."""
+    v = np.empty(1)
+    u = np.empty(1)
+    v[0] = drv[0] + drv[1] * t
+    u[0] = drv[2]
+    return v, u
+
+
+@njit
+def full_fun(t, x, args, out):
+    """Compiled ẋ = f(t, x) of the full model on a drive segment (rosenbrock.integrate)."""
+    geo, par, flags, K, D, minv, fext, drv = args
+    v, u = _inputs(t, drv)
+    Q, phidot = mc._rates_kernel(geo, par, flags, x[0:12].copy().reshape((4, 3)),
+                                 x[12:24].copy().reshape((4, 3)), x[24:28].copy(), v, u)
+    _assemble_rhs(x, Q.reshape(12), phidot, K, D, minv, fext, out)
+
+
+@njit
+def full_jac(t, x, args, J, ft):
+    """Compiled ∂f/∂x (28, 28) and ∂f/∂t = ∂f/∂v_v·dv_v/dt (28,) of the full model."""
+    geo, par, flags, K, D, minv, fext, drv = args
+    v, u = _inputs(t, drv)
+    Q, phidot, Jc = mc._rates_jac_kernel(geo, par, flags, x[0:12].copy().reshape((4, 3)),
+                                         x[12:24].copy().reshape((4, 3)), x[24:28].copy(), v, u)
+    Jf = np.empty((28, 30))
+    _assemble_jac(Jc, K, D, minv, Jf)
+    for i in range(28):
+        for j in range(28):
+            J[i, j] = Jf[i, j]
+        ft[i] = Jf[i, 28] * drv[1]
+
+
+class SteadyStateError(ToolkitSteadyStateError, RuntimeError):
+    """Newton's method found no quasi-steady state (the toolkit's SteadyStateError, and a
+    RuntimeError as the former linearize.quasi_steady_state raised)."""
 
 
 class FullModel:
@@ -61,9 +128,10 @@ class FullModel:
         self.K = np.ascontiguousarray(mat.K)
         self.D = np.ascontiguousarray(mat.D)
         self.mass_diag = np.ascontiguousarray(np.diag(mat.M), dtype=float)
+        self.minv = 1.0 / self.mass_diag
         if not np.allclose(mat.M, np.diag(self.mass_diag), rtol=0.0, atol=0.0):
             raise ValueError("FullModel: the mass matrix must be diagonal")
-        self.f_ext = np.zeros(12) if external_Q is None else np.asarray(external_Q, dtype=float).reshape(12)
+        self.f_ext = np.zeros(12) if external_Q is None else np.ascontiguousarray(external_Q, dtype=float).reshape(12)
 
     @classmethod
     def from_model(cls, model) -> "FullModel":
@@ -88,28 +156,32 @@ class FullModel:
         Q, phidot = mc.evaluate_rates(self.core, np.ascontiguousarray(q), np.ascontiguousarray(qd),
                                       np.ascontiguousarray(phi), float(v_v), float(u_B), flat=True)
         out = np.empty(N_STATE)
-        out[:12] = qd
-        out[12:24] = (Q - self.K @ q - self.D @ qd + self.f_ext) / self.mass_diag
-        out[24:] = phidot
+        _assemble_rhs(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(Q), np.ascontiguousarray(phidot),
+                      self.K, self.D, self.minv, self.f_ext, out)
         return out
 
     def rhs_and_jacobian(self, x, v_v: float, u_B: float):
-        """(ẋ (28,), J (28, 30)): J = ∂ẋ/∂(x, v_v, u_B), exact."""
+        """(ẋ (28,), J (28, 30)): J = ∂ẋ/∂(x, v_v, u_B), exact; the core columns
+        (q, q̇, φ, v_v, u_B) map one to one onto (x, v_v, u_B)."""
         q, qd, phi = self._split(x)
         Q, phidot, Jc = mc.rates_and_jacobian(self.core, q.reshape(4, 3), qd.reshape(4, 3), phi,
                                               float(v_v), float(u_B))
         f = np.empty(N_STATE)
-        f[:12] = qd
-        f[12:24] = (Q.reshape(12) - self.K @ q - self.D @ qd + self.f_ext) / self.mass_diag
-        f[24:] = phidot
-        J = np.zeros((N_STATE, N_STATE + 2))
-        J[:12, 12:24] = np.eye(12)
-        # core columns (q, q̇, φ, v_v, u_B) map one to one onto (x, v_v, u_B)
-        J[12:24, :] = Jc[:12, :] / self.mass_diag[:, None]
-        J[12:24, :12] -= self.K / self.mass_diag[:, None]
-        J[12:24, 12:24] -= self.D / self.mass_diag[:, None]
-        J[24:, :] = Jc[12:, :]
+        _assemble_rhs(np.ascontiguousarray(x, dtype=float), Q.reshape(12), phidot, self.K, self.D, self.minv,
+                      self.f_ext, f)
+        J = np.empty((N_STATE, N_STATE + 2))
+        _assemble_jac(Jc, self.K, self.D, self.minv, J)
         return f, J
+
+    def kernel_args(self, v0_m_s: float, dv_dt_m_s2: float, u_B: float) -> tuple:
+        """Arguments of the compiled :func:`full_fun` / :func:`full_jac` on a drive segment
+        v_v(t) = v0 + (dv/dt)·t, u_B constant. Needs a friction law with a μ kernel."""
+        pk = mc._pack(self.core)
+        if pk.law is not None:
+            raise ValueError(f"friction law {type(self.core.law).__name__}: the compiled model needs a closed-form "
+                             "law (stribeck, rational, exponential); tabulated laws run with the Exudyn solvers")
+        return (pk.geo, pk.par, pk.flags, self.K, self.D, self.minv, self.f_ext,
+                np.array([float(v0_m_s), float(dv_dt_m_s2), float(u_B)]))
 
     def jacobian(self, x, v_v: float, u_B: float) -> np.ndarray:
         """J (28, 30) = ∂ẋ/∂(x, v_v, u_B): A = J[:, :28], ∂f/∂v_v = J[:, 28], ∂f/∂u_B = J[:, 29]."""
@@ -118,6 +190,12 @@ class FullModel:
     def state_jacobian(self, x, v_v: float, u_B: float) -> np.ndarray:
         """A = ∂ẋ/∂x (28, 28)."""
         return self.jacobian(x, v_v, u_B)[:, :N_STATE]
+
+    def system(self, u_B: float | None = None) -> "FullSystem":
+        """This model at a constant supply voltage (default the parameter set's) in the
+        stability toolkit's system protocol (``mtb_mbs.stability``: velocity_sweep,
+        find_hopf_points, energy, ... with the exact Jacobian)."""
+        return FullSystem(self, float(self.params.supply.u_B_V) if u_B is None else float(u_B))
 
     # -------------------------------------------------------------- steady state
     def steady_state(self, v_v: float, u_B: float, x_guess=None, *, tol: float = 1e-13,
@@ -156,3 +234,31 @@ class FullModel:
         res = np.abs(self.rhs(x, v_v, u_B)[np.r_[12:24, 24:28]] * np.concatenate([self.mass_diag, np.ones(4)]))
         raise SteadyStateError(f"quasi-steady state at v_v = {v_v:g} m/s, u_B = {u_B:g} V not found "
                                f"(Newton, residual {np.max(res) if np.all(np.isfinite(res)) else float('nan'):.3g})")
+
+
+class FullSystem:
+    """A :class:`FullModel` at constant u_B in the toolkit's protocol: ``rhs(t, x, v_v)``,
+    ``jacobian(x, v_v)`` (exact), ``steady_state(v_v, x_guess)`` (Newton), ``x_scale``."""
+
+    name = "full"
+    vectorized = False
+    n_states = N_STATE
+    state_names = tuple([f"q[{k}].{c}" for k in "1234" for c in ("x", "y", "psi")]
+                        + [f"qd[{k}].{c}" for k in "1234" for c in ("x", "y", "psi")]
+                        + [f"phi[{k}]" for k in "1234"])
+
+    def __init__(self, model: FullModel, u_B: float):
+        self.model = model
+        self.u_B_V = float(u_B)
+        phi = mc.steady_flux(model.core, np.zeros((4, 3)), 0.0, self.u_B_V)
+        self.x_scale = np.concatenate([np.full(12, 1e-4), np.full(12, 1e-2),
+                                       np.full(4, max(float(np.abs(phi).max()), 1e-6))])
+
+    def rhs(self, t, x, v_v):
+        return self.model.rhs(x, v_v, self.u_B_V)
+
+    def jacobian(self, x, v_v):
+        return self.model.state_jacobian(x, v_v, self.u_B_V)
+
+    def steady_state(self, v_v, x_guess=None):
+        return self.model.steady_state(v_v, self.u_B_V, x_guess)

@@ -19,7 +19,7 @@ from scipy.interpolate import CubicHermiteSpline
 
 from mtb_mbs.model import core as mc
 from mtb_mbs.mbs.assembly import Drive, MbsModel, build_model
-from mtb_mbs.model.scenario import EXPLICIT, Scenario, load_scenario
+from mtb_mbs.model.scenario import COMPILED, EXPLICIT, Scenario, load_scenario
 
 _CUR = exu.ConfigurationType.Current
 CORNER_NAMES = ("1", "2", "3", "4")
@@ -116,9 +116,25 @@ def _settings(sc: Scenario, t0: float, t1: float) -> exu.SimulationSettings:
     return ss
 
 
+def _breaks(sc: Scenario, drive: Drive, T: float) -> list[float]:
+    """Start, the drive's switching times (voltage step, shutdown, standstill) and the end."""
+    breaks = [0.0]
+    man = sc.manoeuvre
+    for tb in (drive.t_on_s, drive.t_off_s,
+               (man.v0_m_s - man.v_end_m_s) / man.deceleration_m_s2 if man.deceleration_m_s2 > 0 else math.inf):
+        if 0.0 < tb < T and all(abs(tb - x) > 1e-9 for x in breaks):
+            breaks.append(float(tb))
+    return sorted(breaks) + [T]
+
+
 def run(scenario: Scenario | str | None = None, *, progress: bool = True, model: MbsModel | None = None,
         x0=None, postprocess: bool = True) -> SimulationResult:
-    """Simulate a scenario; returns states on the output grid and (postprocess) all timeseries."""
+    """Simulate a scenario; returns states on the output grid and (postprocess) all timeseries.
+
+    solver.method: an Exudyn solver (DOPRI5, ..., the assembled model's user functions), or
+    RODAS4: the compiled Rosenbrock integrator (``mtb_mbs.mbs.rosenbrock``) on the plain
+    full-model RHS with its exact Jacobian (``FullModel``, same core and matrices; condensed
+    frame, closed-form friction laws)."""
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     wall0 = time.perf_counter()
     drive = drive_from_scenario(sc)
@@ -126,6 +142,10 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
         model = build_model(sc.params, drive, frame=sc.model.frame, kinematics=sc.model.kinematics)
     else:
         model.drive = drive
+    compiled = sc.solver.method in COMPILED
+    if compiled and sc.model.frame != "condensed":
+        raise ValueError(f"{sc.path}: solver.method = '{sc.solver.method}' integrates the condensed frame only "
+                         f"(model.frame = '{sc.model.frame}')")
     if sc.model.frame == "condensed":
         x0 = initial_state(model, sc) if x0 is None else np.asarray(x0, float)
         model.set_initial_state(x0[:12], x0[12:24], x0[24:])
@@ -135,17 +155,54 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
     # scales for the blow-up check (a physically impossible state = diverged)
     phi_ref = max(float(np.abs(mc.steady_flux(model.core, np.zeros((4, 3)), 0.0, drive.u_on_V)).max()), 1e-6)
     lim = np.concatenate([np.full(12, 0.2), np.full(12, 1e3), np.full(4, 20 * phi_ref)])
-    rec_t: list[float] = []
-    rec_x: list[np.ndarray] = []
-    rec_dx: list[np.ndarray] = []
-    st = {"small": 0, "err": None}
     bar = None
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=T, unit="s sim", desc=sc.name, leave=True,
                    bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]")
-    last_bar = [0.0]
+    breaks = _breaks(sc, drive, T) if model._contiguous else [0.0, T]   # beams: one segment (full state not re-set)
+    model.n_eval = 0
+    try:
+        integrate = _integrate_rodas if compiled else _integrate_exudyn
+        segments, wall_solve = integrate(sc, model, breaks, lim, names, bar)
+        if bar is not None:
+            bar.update(max(0.0, T - bar.n))
+    finally:
+        if bar is not None:
+            bar.close()
+    n_steps = sum(len(sg[0]) - 1 for sg in segments)
+    n_out = int(math.floor(T * sc.solver.output_rate_hz + 1e-9)) + 1
+    t_out = np.linspace(0.0, (n_out - 1) / sc.solver.output_rate_hz, n_out)
+    X = np.empty((n_out, 28))
+    for k, (ts, xs, dxs) in enumerate(segments):
+        lo, hi = ts[0], ts[-1]
+        sel = (t_out >= lo - 1e-12) & ((t_out < hi) if k < len(segments) - 1 else (t_out <= hi + 1e-12))
+        if len(ts) >= 2:
+            X[sel] = CubicHermiteSpline(ts, xs, dxs, axis=0)(np.clip(t_out[sel], lo, hi))
+        else:
+            X[sel] = xs[0]
+    res = SimulationResult(scenario=sc, model=model, t=t_out, q=X[:, :12], qd=X[:, 12:24], phi=X[:, 24:],
+                           wall_solve_s=wall_solve, wall_total_s=0.0, n_steps=n_steps, n_eval=model.n_eval)
+    if postprocess:
+        res.rows = timeseries(model, res.t, res.q, res.qd, res.phi)
+    res.wall_total_s = time.perf_counter() - wall0
+    return res
+
+
+def _progress(bar, t: float, T: float) -> None:
+    if bar is not None and t - bar.n >= 0.02 * T:
+        bar.update(t - bar.n)
+
+
+def _integrate_exudyn(sc: Scenario, model: MbsModel, breaks, lim, names, bar):
+    """Exudyn's solver on the assembled model, segment by segment; the post-step function
+    records the accepted steps (t, x, ẋ) and stops a diverged run."""
+    T = breaks[-1]
+    rec_t: list[float] = []
+    rec_x: list[np.ndarray] = []
+    rec_dx: list[np.ndarray] = []
+    st = {"small": 0, "err": None}
     h_min = sc.solver.min_step_s
 
     def post_step(mbs, t):
@@ -175,21 +232,11 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
         rec_x.append(x)
         rec_dx.append(np.concatenate([qd, np.asarray(sd.GetODE2Coordinates_tt(configuration=_CUR))[model.idx2],
                                       np.asarray(sd.GetODE1Coordinates_t(configuration=_CUR))[model.idx1]]))
-        if bar is not None and t - last_bar[0] >= 0.02 * T:
-            bar.update(t - last_bar[0])
-            last_bar[0] = t
+        _progress(bar, t, T)
         return True
 
-    breaks = [0.0]
-    man = sc.manoeuvre
-    for tb in (drive.t_on_s, drive.t_off_s,
-               (man.v0_m_s - man.v_end_m_s) / man.deceleration_m_s2 if man.deceleration_m_s2 > 0 else math.inf):
-        if 0.0 < tb < T and all(abs(tb - x) > 1e-9 for x in breaks):
-            breaks.append(float(tb))
-    breaks = sorted(breaks) + [T] if model._contiguous else [0.0, T]   # beams: one segment (full state not re-set)
     model.mbs.SetPostStepUserFunction(post_step)
     solver = getattr(exu.DynamicSolverType, sc.solver.method)
-    model.n_eval = 0
     segments = []   # (t (n,), x (n,28), xdot (n,28)) per smooth segment
     q0, qd0, phi0 = model.get_state(exu.ConfigurationType.Initial)
     x_start = np.concatenate([q0, qd0, phi0])
@@ -227,27 +274,66 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
             segments.append((np.asarray(rec_t), np.asarray(rec_x), np.asarray(rec_dx)))
             x_start = rec_x[-1].copy()
     finally:
-        if bar is not None:
-            bar.update(max(0.0, T - last_bar[0]) if segments and len(segments) == len(breaks) - 1 else 0.0)
-            bar.close()
         model.mbs.SetPostStepUserFunction(0)
-    n_steps = sum(len(sg[0]) - 1 for sg in segments)
-    n_out = int(math.floor(T * sc.solver.output_rate_hz + 1e-9)) + 1
-    t_out = np.linspace(0.0, (n_out - 1) / sc.solver.output_rate_hz, n_out)
-    X = np.empty((n_out, 28))
-    for k, (ts, xs, dxs) in enumerate(segments):
-        lo, hi = ts[0], ts[-1]
-        sel = (t_out >= lo - 1e-12) & ((t_out < hi) if k < len(segments) - 1 else (t_out <= hi + 1e-12))
-        if len(ts) >= 2:
-            X[sel] = CubicHermiteSpline(ts, xs, dxs, axis=0)(np.clip(t_out[sel], lo, hi))
-        else:
-            X[sel] = xs[0]
-    res = SimulationResult(scenario=sc, model=model, t=t_out, q=X[:, :12], qd=X[:, 12:24], phi=X[:, 24:],
-                           wall_solve_s=wall_solve, wall_total_s=0.0, n_steps=n_steps, n_eval=model.n_eval)
-    if postprocess:
-        res.rows = timeseries(model, res.t, res.q, res.qd, res.phi)
-    res.wall_total_s = time.perf_counter() - wall0
-    return res
+    return segments, wall_solve
+
+
+def _integrate_rodas(sc: Scenario, model: MbsModel, breaks, lim, names, bar):
+    """The compiled RODAS4 integrator (``mtb_mbs.mbs.rosenbrock``) on ``FullModel`` with its
+    exact Jacobian, segment by segment (v_v linear, u_B constant on each), in chunks of at
+    most 2 % of the duration (progress, divergence checks between chunks)."""
+    from mtb_mbs.mbs import rosenbrock as ros
+    from mtb_mbs.mbs.full_rhs import FullModel, full_fun
+
+    fm = FullModel.from_model(model)
+    s = sc.solver
+    dr = model.drive
+    T = breaks[-1]
+    q0, qd0, phi0 = model.get_state(exu.ConfigurationType.Initial)
+    x = np.concatenate([q0, qd0, phi0])
+    segments = []
+    wall_solve = 0.0
+    h = min(1e-4, s.max_step_s)
+    cap = 4096
+    for a, b in zip(breaks[:-1], breaks[1:]):
+        c1 = (dr.v(b) - dr.v(a)) / (b - a)
+        args = fm.kernel_args(dr.v(a) - c1 * a, c1, dr.u(0.5 * (a + b)))
+        f = np.empty(28)
+        full_fun(a, x, args, f)
+        model.n_eval += 1
+        ts, xs, fs = [np.array([a])], [x[None, :].copy()], [f[None, :].copy()]
+        t = a
+        while t < b:
+            t_stop = min(b, t + 0.02 * T)
+            if b - t_stop < 1e-9 * max(1.0, b):
+                t_stop = b
+            Tb, Xb, Fb = np.empty(cap), np.empty((cap, 28)), np.empty((cap, 28))
+            w0 = time.perf_counter()
+            k, t_new, h, status, n_fun, n_jac, n_rej = ros.integrate(
+                args, t, t_stop, x, f, h, s.rtol, s.atol, s.max_step_s, s.min_step_s, Tb, Xb, Fb)
+            wall_solve += time.perf_counter() - w0
+            model.n_eval += n_fun
+            ts.append(Tb[:k].copy())
+            xs.append(Xb[:k].copy())
+            fs.append(Fb[:k].copy())
+            t = t_new
+            rows = np.nonzero(~np.isfinite(xs[-1]).all(axis=1) | (np.abs(xs[-1]) > lim).any(axis=1))[0]
+            if rows.size or status in (ros.STEP_COLLAPSE, ros.NOT_FINITE, ros.SINGULAR):
+                if rows.size:
+                    r = int(rows[0])
+                    xl, t = xs[-1][r], float(Tb[r])
+                else:
+                    xl = x
+                bad = ~np.isfinite(xl)
+                j = int(np.argmax(bad)) if bad.any() else int(np.argmax(np.abs(xl) / lim))
+                why = ("NaN/inf state" if bad.any() or status == ros.NOT_FINITE else
+                       "state beyond physical bounds" if rows.size else
+                       f"step size collapsed below {s.min_step_s:g} s" if status == ros.STEP_COLLAPSE else
+                       "singular iteration matrix")
+                raise SimulationDiverged(float(t), names[j], float(xl[j]), why)
+            _progress(bar, t, T)
+        segments.append((np.concatenate(ts), np.concatenate(xs), np.concatenate(fs)))
+    return segments, wall_solve
 
 
 def timeseries(model: MbsModel, t, q, qd, phi) -> dict:

@@ -14,7 +14,8 @@
     initial_state = "steady"            # "steady" (quasi-steady x0, steady flux) or "rest"
     perturbation_yaw_rad = 1e-5         # initial yaw disturbance (+,-,+,-) on the corners
     [solver]
-    method = "DOPRI5"
+    method = "DOPRI5"                   # an Exudyn solver, or "RODAS4": compiled Rosenbrock
+                                        # (order 4, L-stable) with the exact Jacobian, condensed frame
     rtol = 1e-6
     atol = 1e-8
     max_step_s = 1e-3
@@ -40,8 +41,10 @@ KMH = 1.0 / 3.6
 SCENARIO_DIR = Path(__file__).resolve().parent.parent.parent / "scenarios"
 DEFAULT_SCENARIO = "reference_braking"
 METHODS = ("DOPRI5", "RK44", "RK67", "ODE23", "ExplicitEuler", "ExplicitMidpoint", "RK33",
-           "GeneralizedAlpha", "TrapezoidalIndex2")
+           "GeneralizedAlpha", "TrapezoidalIndex2", "RODAS4")
 EXPLICIT = ("DOPRI5", "RK44", "RK67", "ODE23", "ExplicitEuler", "ExplicitMidpoint", "RK33")
+# not Exudyn: the compiled Rosenbrock integrator on the plain full-model RHS with its exact Jacobian
+COMPILED = ("RODAS4",)
 TOP_KEYS = ("name", "description", "params", "manoeuvre", "solver", "model")
 
 
@@ -190,6 +193,9 @@ def load_scenario(scenario: str | Path | None = None) -> Scenario:
     if man.deceleration_m_s2 > 0 and man.final_velocity_kmh > man.initial_velocity_kmh:
         raise ParameterError(f"{ps}: manoeuvre.final_velocity_kmh = {man.final_velocity_kmh:g}: must be <= "
                              f"initial_velocity_kmh = {man.initial_velocity_kmh:g} when braking")
+    if mod.frame == "beams" and sol.method in COMPILED:
+        raise ParameterError(f"{ps}: solver.method = '{sol.method}' integrates the condensed frame only; "
+                             f"model.frame = 'beams' needs GeneralizedAlpha or TrapezoidalIndex2")
     if mod.frame == "beams" and sol.method in EXPLICIT:
         raise ParameterError(f"{ps}: model.frame = 'beams' needs an implicit solver.method "
                              f"(GeneralizedAlpha, TrapezoidalIndex2), got '{sol.method}'")
