@@ -82,6 +82,7 @@ class SimulationResult:
     n_steps: int
     n_eval: int
     rows: dict = field(default_factory=dict)   # timeseries (architecture.md keys)
+    t_steps: np.ndarray = field(default_factory=lambda: np.zeros(0))   # accepted solver steps (s)
 
     @property
     def real_time_factor(self) -> float:
@@ -183,7 +184,8 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
         else:
             X[sel] = xs[0]
     res = SimulationResult(scenario=sc, model=model, t=t_out, q=X[:, :12], qd=X[:, 12:24], phi=X[:, 24:],
-                           wall_solve_s=wall_solve, wall_total_s=0.0, n_steps=n_steps, n_eval=model.n_eval)
+                           wall_solve_s=wall_solve, wall_total_s=0.0, n_steps=n_steps, n_eval=model.n_eval,
+                           t_steps=np.concatenate([sg[0] for sg in segments]) if segments else np.zeros(0))
     if postprocess:
         res.rows = timeseries(model, res.t, res.q, res.qd, res.phi)
     res.wall_total_s = time.perf_counter() - wall0
