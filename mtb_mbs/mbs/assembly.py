@@ -14,8 +14,12 @@ Coupling of the two user functions: Exudyn calls the ODE1 right-hand side
 first and then the ODE2 force with the identical stage state (checked in
 tests/test_exudyn_model.py). The ODE1 function reads q, q̇ from
 ``mbs.systemData`` (current configuration), evaluates the core once and caches
-the result; the ODE2 function reuses the cache when (t, q, q̇, φ) match
-exactly, otherwise it evaluates itself (e.g. for Exudyn's own Jacobians).
+the result; the ODE2 function reuses the cache when every input of that
+evaluation (t, v_v, u_B, q, q̇, φ) matches exactly, otherwise it evaluates
+itself (e.g. for Exudyn's own Jacobians, or after the drive was replaced).
+Each user function is ONE compiled call (``_ode1_stage``, ``_ode2_stage``: the
+drive's inputs, the core kernel, the cache) for laws with a μ kernel; a law
+evaluated in Python (TabulatedLaw) takes the same steps in Python.
 
 Alternative frame (``frame="beams"``): track rods and connecting beams as
 ObjectBeamGeometricallyExact2D elements between their attachment points,
@@ -41,6 +45,7 @@ from exudyn.itemInterface import (
     ObjectConnectorCoordinateSpringDamper, NodePointGround,
 )
 
+from electromagnetics._jit import njit
 from mtb_mbs.model import core as mc
 from mtb_mbs.model.derived import frame_matrices
 
@@ -67,33 +72,122 @@ class Drive:
     t_off_s: float = math.inf
     u_before_V: float = 0.0
 
+    @property
+    def array(self) -> np.ndarray:
+        """(v0, a, v_end, u_on, t_on, t_off, u_before): the argument of the drive kernels."""
+        a = self.__dict__.get("_array")
+        if a is None:
+            a = np.array([self.v0_m_s, self.accel_m_s2, self.v_end_m_s, self.u_on_V, self.t_on_s, self.t_off_s,
+                          self.u_before_V], dtype=float)
+            object.__setattr__(self, "_array", a)
+        return a
+
     def v(self, t: float) -> float:
-        v = self.v0_m_s + self.accel_m_s2 * t
-        if self.accel_m_s2 < 0.0:
-            return max(v, self.v_end_m_s)
-        if self.accel_m_s2 > 0.0:
-            return min(v, self.v_end_m_s)
-        return self.v0_m_s
+        return float(_drive_v_k(float(t), self.array))
 
     def u(self, t: float) -> float:
-        if t < self.t_on_s:
-            return self.u_before_V
-        if t >= self.t_off_s:
-            return 0.0
-        return self.u_on_V
+        return float(_drive_u_k(float(t), self.array))
 
     def v_array(self, t):
         t = np.asarray(t, dtype=float)
-        v = self.v0_m_s + self.accel_m_s2 * t
-        if self.accel_m_s2 < 0.0:
-            return np.maximum(v, self.v_end_m_s)
-        if self.accel_m_s2 > 0.0:
-            return np.minimum(v, self.v_end_m_s)
-        return np.full_like(t, self.v0_m_s)
+        return _drive_arr(np.ascontiguousarray(t).reshape(-1), self.array, 0).reshape(t.shape)
 
     def u_array(self, t):
         t = np.asarray(t, dtype=float)
-        return np.where(t < self.t_on_s, self.u_before_V, np.where(t >= self.t_off_s, 0.0, self.u_on_V))
+        return _drive_arr(np.ascontiguousarray(t).reshape(-1), self.array, 1).reshape(t.shape)
+
+
+@njit
+def _drive_v_k(t, d):
+    """v_v(t) of Drive (d = Drive.array): max(v_end, v0 + a t) braking, min accelerating."""
+    v = d[0] + d[1] * t
+    if d[1] < 0.0:
+        return max(v, d[2])
+    if d[1] > 0.0:
+        return min(v, d[2])
+    return d[0]
+
+
+@njit
+def _drive_u_k(t, d):
+    """u_B(t) of Drive: u_before before t_on, 0 from t_off, u_on between."""
+    if t < d[4]:
+        return d[6]
+    if t >= d[5]:
+        return 0.0
+    return d[3]
+
+
+@njit
+def _drive_arr(t, d, which):
+    out = np.empty(t.size)
+    for i in range(t.size):
+        out[i] = _drive_v_k(t[i], d) if which == 0 else _drive_u_k(t[i], d)
+    return out
+
+
+# ------------------------------------------------------------------ compiled user-function stages
+# cache layout (float64): [valid, t, v_v, u_B, q (12), q̇ (12), φ (4), Q (12)]; counter (int64): core evaluations
+_C_VALID, _C_T, _C_V, _C_U, _C_Q, _C_QD, _C_PHI, _C_F = 0, 1, 2, 3, 4, 16, 28, 32
+CACHE_SIZE = 44
+
+
+@njit
+def _ode1_stage(t, q2, qd2, x, idx2, drv, geo, par, flags, cache, counter, use_cache):
+    """ODE1 right-hand side of one stage: the core once at (q, q̇) of the current configuration
+    (ODE2 coordinates q2, q̇2 gathered by idx2), φ = x and the drive's inputs at t; stores the
+    forces with their full key for the ODE2 force of the same stage; returns φ̇."""
+    v = _drive_v_k(t, drv)
+    u = _drive_u_k(t, drv)
+    q = np.empty(12)
+    qd = np.empty(12)
+    for i in range(12):
+        q[i] = q2[idx2[i]]
+        qd[i] = qd2[idx2[i]]
+    phi = np.empty(4)
+    for k in range(4):
+        phi[k] = x[k]
+    out = mc._rates_flat_kernel(geo, par, flags, q, qd, phi, v, u)
+    counter[0] += 1
+    if use_cache:
+        cache[_C_VALID] = 1.0
+        cache[_C_T] = t
+        cache[_C_V] = v
+        cache[_C_U] = u
+        for i in range(12):
+            cache[_C_Q + i] = q[i]
+            cache[_C_QD + i] = qd[i]
+            cache[_C_F + i] = out[i]
+        for k in range(4):
+            cache[_C_PHI + k] = phi[k]
+    return out[12:16].copy()
+
+
+@njit
+def _ode2_stage(t, q, qd, x1, idx1, drv, geo, par, flags, cache, counter):
+    """ODE2 user force of one stage: the cached forces if every input of the evaluation
+    (t, v_v, u_B, q, q̇, φ) matches the ODE1 call's exactly, else the core evaluated here."""
+    v = _drive_v_k(t, drv)
+    u = _drive_u_k(t, drv)
+    phi = np.empty(4)
+    for k in range(4):
+        phi[k] = x1[idx1[k]]
+    hit = cache[_C_VALID] == 1.0 and cache[_C_T] == t and cache[_C_V] == v and cache[_C_U] == u
+    if hit:
+        for i in range(12):
+            if cache[_C_Q + i] != q[i] or cache[_C_QD + i] != qd[i]:
+                hit = False
+                break
+    if hit:
+        for k in range(4):
+            if cache[_C_PHI + k] != phi[k]:
+                hit = False
+                break
+    if hit:
+        return cache[_C_F:_C_F + 12].copy()
+    counter[0] += 1
+    out = mc._rates_flat_kernel(geo, par, flags, q, qd, phi, v, u)
+    return out[:12].copy()
 
 
 @dataclass
@@ -144,9 +238,10 @@ class MbsModel:
         self.K_total = mat.K
         self.D_total = mat.D
 
+        self._pk = mc._pack(self.core)
+        self._cache = np.zeros(CACHE_SIZE)
+        self._counter = np.zeros(1, dtype=np.int64)
         self.n_eval = 0
-        self._cache_key = None
-        self._cache_Q = None
         self._build(q0, qd0, phi0)
 
     # ------------------------------------------------------------------ assembly
@@ -258,40 +353,56 @@ class MbsModel:
         return mc.evaluate(self.core, np.asarray(q, float).reshape(4, 3), np.asarray(qd, float).reshape(4, 3),
                            np.asarray(phi, float).reshape(4), self.drive.v(t), self.drive.u(t))
 
+    @property
+    def n_eval(self) -> int:
+        """Core evaluations since the last reset (``model.n_eval = 0``)."""
+        return self._n_eval_py + int(self._counter[0])
+
+    @n_eval.setter
+    def n_eval(self, value: int) -> None:
+        self._n_eval_py = int(value)
+        self._counter[0] = 0
+
     def _rates(self, t: float, q, qd, phi, v_v: float, u_B: float):
-        """(Q (12,), φ̇ (4,)) at the inputs v_v, u_B: ``model.core.evaluate_rates`` (hot path)."""
-        self.n_eval += 1
+        """(Q (12,), φ̇ (4,)) at the inputs v_v, u_B: ``model.core.evaluate_rates``."""
+        self._n_eval_py += 1
         return mc.evaluate_rates(self.core, q, qd, phi, v_v, u_B, flat=True)
 
     def _ode1_rhs(self, mbs, t, itemNumber, x):
         sd = mbs.systemData
-        q = np.asarray(sd.GetODE2Coordinates(configuration=_CUR), dtype=float)
-        qd = np.asarray(sd.GetODE2Coordinates_t(configuration=_CUR), dtype=float)
-        if not self._contiguous:
-            q, qd = q[self.idx2], qd[self.idx2]
-        phi = np.array(x, dtype=float)  # own copy: part of the cache key
+        q = sd.GetODE2Coordinates(configuration=_CUR)
+        qd = sd.GetODE2Coordinates_t(configuration=_CUR)
         dr = self.drive
-        v, u = float(dr.v(t)), float(dr.u(t))
+        if self._pk.law is None:   # one compiled call: drive, core, cache
+            return _ode1_stage(t, q, qd, np.array(x), self.idx2, dr.array, self._pk.geo, self._pk.par,
+                               self._pk.flags, self._cache, self._counter, self.options.use_cache)
+        q, qd = np.asarray(q, dtype=float)[self.idx2], np.asarray(qd, dtype=float)[self.idx2]
+        phi = np.array(x, dtype=float)
+        v, u = dr.v(t), dr.u(t)
         Q, phidot = self._rates(t, q, qd, phi, v, u)
         if self.options.use_cache:
-            # keyed on every input of the evaluation: the stage state (exact match, bytes:
-            # NaN-safe, no tolerance) and the drive's inputs (the drive may be replaced)
-            self._cache_key = (t, v, u, q.tobytes(), qd.tobytes(), phi.tobytes())
-            self._cache_Q = Q
+            # keyed on every input of the evaluation: the stage state (exact match) and the
+            # drive's inputs (the drive may be replaced)
+            c = self._cache
+            c[_C_VALID], c[_C_T], c[_C_V], c[_C_U] = 1.0, t, v, u
+            c[_C_Q:_C_Q + 12], c[_C_QD:_C_QD + 12], c[_C_PHI:_C_PHI + 4], c[_C_F:_C_F + 12] = q, qd, phi, Q
         return phidot
 
     def _ode2_force(self, mbs, t, itemNumber, q, q_t):
+        x1 = mbs.systemData.GetODE1Coordinates(configuration=_CUR)
+        dr = self.drive
+        if self._pk.law is None:
+            return _ode2_stage(t, np.array(q), np.array(q_t), x1, self.idx1, dr.array, self._pk.geo,
+                               self._pk.par, self._pk.flags, self._cache, self._counter)
         q = np.asarray(q, dtype=float)
         qd = np.asarray(q_t, dtype=float)
-        phi = np.asarray(mbs.systemData.GetODE1Coordinates(configuration=_CUR), dtype=float)
-        if not self._contiguous:
-            phi = phi[self.idx1]
-        dr = self.drive
-        v, u = float(dr.v(t)), float(dr.u(t))
-        key = self._cache_key
-        if (key is not None and key[0] == t and key[1] == v and key[2] == u and key[3] == q.tobytes()
-                and key[4] == qd.tobytes() and key[5] == phi.tobytes()):
-            return self._cache_Q
+        phi = np.asarray(x1, dtype=float)[self.idx1]
+        v, u = dr.v(t), dr.u(t)
+        c = self._cache
+        if (c[_C_VALID] == 1.0 and c[_C_T] == t and c[_C_V] == v and c[_C_U] == u
+                and np.array_equal(c[_C_Q:_C_Q + 12], q) and np.array_equal(c[_C_QD:_C_QD + 12], qd)
+                and np.array_equal(c[_C_PHI:_C_PHI + 4], phi)):
+            return c[_C_F:_C_F + 12].copy()
         return self._rates(t, q, qd, phi, v, u)[0]
 
     # ------------------------------------------------------------------ state
