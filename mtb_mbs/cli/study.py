@@ -1,11 +1,17 @@
-"""`mtb-mbs study STUDY.toml [-o DIR] [--json] [--force] [-j N]`: design-variant study
-(linear stability of every variant over velocity, optional time simulation),
-resumable; prints one row per variant (see mtb_mbs.studies).
+"""`mtb-mbs study STUDY.toml [-o DIR] [--json] [--force] [-j N | --scheduler ADDRESS]`:
+design-variant or Monte Carlo study (linear stability of every variant over
+velocity, optional time simulation) on a dask.distributed cluster (a local one
+with N workers, default one per core, or an existing scheduler), resumable;
+prints one row per variant, or for a Monte Carlo study the probability of
+instability per velocity band (see mtb_mbs.studies).
 """
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
+
+from mtb_mbs.studies.engine import local_cores
 
 
 def register(subparsers) -> None:
@@ -16,8 +22,13 @@ def register(subparsers) -> None:
     s.add_argument("--json", action="store_true", help="print summary.json instead of the table")
     s.add_argument("--force", action="store_true", help="recompute every variant (ignore finished files)")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
-    s.add_argument("-j", "--jobs", type=int, default=1, metavar="N",
-                   help="compute variants in N worker processes (default 1)")
+    s.add_argument("-j", "--jobs", type=int, default=None, metavar="N",
+                   help="local dask workers (processes); default: one per core "
+                        f"({local_cores()} here); 1: serially in this process")
+    s.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on an existing dask cluster, e.g. tcp://host:8786 (started with "
+                        "`dask scheduler` and `dask worker ADDRESS`, see README)")
+    s.add_argument("--no-plots", action="store_true", help="write no PNG plots")
     s.set_defaults(func=cmd_study)
 
 
@@ -56,23 +67,65 @@ def table(res) -> str:
     return "\n".join(lines)
 
 
+def mc_table(res) -> str:
+    """Monte Carlo: P(unstable) per band and design, the Hopf velocities and the top sensitivities."""
+    st, mc = res.study, res.montecarlo
+    lines = [f"# study {st.name}: {st.model} model, Monte Carlo, {st.sample.n} samples x "
+             f"{len(st.designs)} design(s) (seed {st.sample.seed}), "
+             f"{max(st.velocities_kmh):g} -> {min(st.velocities_kmh):g} km/h; computed {len(res.computed)}, "
+             f"loaded {len(res.loaded)}, {res.wall_s:.1f} s",
+             f"# P(unstable) [{100 * mc['confidence']:g} % {mc['interval']} interval] per velocity band (km/h)"]
+    for d in mc["designs"]:
+        fail = f", {d['n_failed']} failed" if d["n_failed"] else ""
+        lines.append(f"{d['design']} (n = {d['n']}{fail}):")
+        for q in d["probability"]:
+            p = "-" if q["p_unstable"] is None else f"{q['p_unstable']:.3f}"
+            lines.append(f"  {q['band']:>12}  {p:>6}  [{q['ci_low']:.3f}, {q['ci_high']:.3f}]  "
+                         f"{q['n_unstable']}/{q['n']}")
+        h = d["hopf_onset_v_kmh"]
+        if h:
+            lines.append(f"  onset Hopf velocity: median {h['q50']:.1f} km/h (5-95 %: {h['q05']:.1f}-{h['q95']:.1f}),"
+                         f" {h['n']} points")
+        f = d["critical_freq_hz"]
+        if f:
+            lines.append(f"  critical frequency: median {f['q50']:.2f} Hz (5-95 %: {f['q05']:.2f}-{f['q95']:.2f})")
+        top = [x for x in d["sensitivity"] if x["spearman_rho"] is not None][:3]
+        if top:
+            lines.append("  sensitivity of max Re λ (Spearman): " + ", ".join(
+                f"{x['key']} {x['spearman_rho']:+.2f}" for x in top))
+    for c in mc["comparison"]:
+        if c["band"] == "all":
+            lines.append(f"# {c['design']} vs {c['reference']}: ΔP(unstable) = {c['delta']:+.3f} "
+                         f"[{c['ci_low']:+.3f}, {c['ci_high']:+.3f}] (paired, {c['n_pairs']} samples)")
+    lines.append(f"# wrote {res.out_dir}/: " + ", ".join(Path(f).name for f in res.files))
+    return "\n".join(lines)
+
+
 def cmd_study(args) -> int:
-    from mtb_mbs.studies import load_study, run_study
-
     from mtb_mbs.model.params import ParameterError
+    from mtb_mbs.studies import StudyInterrupted, load_study, run_study
 
-    if args.jobs < 1:
+    if args.jobs is not None and args.jobs < 1:
         raise ParameterError(f"--jobs {args.jobs}: must be >= 1")
-    import sys
+    if args.jobs is not None and args.scheduler:
+        raise ParameterError("--jobs and --scheduler: give one of them (the cluster's workers are "
+                             "started with `dask worker`)")
+    jobs = local_cores() if args.jobs is None else args.jobs
 
     st = load_study(args.study_file)   # validates every variant before anything runs
     for note in st.notes:
         print(f"mtb-mbs study: note: {note}", file=sys.stderr)
     out = Path(args.output) if args.output else Path("out") / f"study_{st.name}"
-    res = run_study(st, out, progress=not (args.no_progress or args.json), force=args.force,
-                    jobs=args.jobs)
+    try:
+        res = run_study(st, out, progress=not (args.no_progress or args.json), force=args.force,
+                        jobs=jobs, scheduler=args.scheduler, plots=not args.no_plots)
+    except StudyInterrupted as exc:
+        print(f"mtb-mbs: interrupted: {exc} (results in {out})", file=sys.stderr)
+        return 130
     if args.json:
         print((out / "summary.json").read_text())
+    elif st.sample is not None:
+        print(mc_table(res))
     else:
         print(table(res))
     return 0

@@ -10,10 +10,19 @@ of many parameter variants over a velocity range, resumable, with a summary.
   finished; a rerun loads the finished variants and recomputes the rest.
 * :mod:`~mtb_mbs.studies.summary` — :class:`StudyResult`, summary.csv /
   summary.json rows, stability maps and plots.
+* :mod:`~mtb_mbs.studies.engine` — where variants run: this process or a
+  dask.distributed cluster (:class:`Engine`); results are written by the client.
+* :mod:`~mtb_mbs.studies.sampling` — the [sample] table of Monte Carlo studies
+  (distributions, correlated pairs, seeded per sample index).
+* :mod:`~mtb_mbs.studies.probability` — P(unstable) per velocity band with its
+  interval, Hopf and frequency distributions, sensitivities, design comparison.
 """
+from mtb_mbs.studies.engine import Engine, StudyEngineError, StudyInterrupted, local_cores
+from mtb_mbs.studies.sampling import Distribution, SampleSpec, sample_from_dict
 from mtb_mbs.studies.spec import MODELS, Study, Variant, load_study, safe_name, study_from_dict
 from mtb_mbs.studies.runner import frame_pair, run_study, unstable_ranges
 from mtb_mbs.studies.summary import StudyResult, summary_row, write_plots
 
-__all__ = ["MODELS", "Study", "Variant", "load_study", "safe_name", "study_from_dict",
+__all__ = ["Engine", "StudyEngineError", "StudyInterrupted", "local_cores", "Distribution",
+           "SampleSpec", "sample_from_dict", "MODELS", "Study", "Variant", "load_study", "safe_name", "study_from_dict",
            "frame_pair", "run_study", "unstable_ranges", "StudyResult", "summary_row", "write_plots"]

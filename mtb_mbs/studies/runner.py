@@ -11,6 +11,14 @@ with the variant's parameters (summary by ``mtb_mbs.report.results.summarize``).
 Each result goes atomically to ``out_dir/variants/<name>-<params_hash>.json``
 as soon as it is finished; a rerun loads finished variants whose parameter
 hash and study settings match, and recomputes missing or damaged files.
+
+Where the variants are computed (this process, a local dask cluster or an
+existing one) is :mod:`mtb_mbs.studies.engine`; the result files are written
+here, in the client, once per variant. They hold results only: the run's
+timings (wall time per variant, engine) go to ``timing.json``, so the same
+study gives byte-identical result files whatever the engine, worker count and
+completion order. Monte Carlo studies ([sample]) add the probability outputs
+of :mod:`mtb_mbs.studies.probability`.
 """
 from __future__ import annotations
 
@@ -23,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from mtb_mbs.model.params import BrakeParams, ParameterError
+from mtb_mbs.studies.engine import Engine, StudyInterrupted, run_tasks
 from mtb_mbs.studies.spec import FORMAT, HOPF_TOL_KMH, KMH, Study, Variant, load_study
 from mtb_mbs.studies.summary import StudyResult, _csv_text, summary_row, write_plots
 # ---------------------------------------------------------------------------
@@ -117,7 +126,8 @@ def _simulate(study: Study, variant: Variant) -> dict:
     from mtb_mbs.model.scenario import load_scenario
     from mtb_mbs.mbs.simulate import run
 
-    sc = load_scenario(study.simulation_of(variant))
+    path = study.simulation_of(variant)
+    sc = dict(study.loaded_scenarios).get(path) or load_scenario(path)
     sc = dataclasses.replace(sc, params=variant.params, name=f"{sc.name}[{variant.name}]",
                              params_overrides={**study.base_overrides, **variant.overrides})
     t0 = time.perf_counter()
@@ -167,6 +177,8 @@ def _compute_variant(study: Study, variant: Variant) -> dict:
         "flux_drop_100kmh": float(d["flux_drop_100kmh"]),
         "v_kmh": list(study.velocities_kmh),
     }
+    if variant.sample is not None:
+        res.update({"design": variant.design, "sample": variant.sample, "sampled": variant.sampled})
     try:
         sw = _full_sweep(study, p) if study.model == "full" else _reduced_sweep(study, p)
     except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
@@ -214,14 +226,63 @@ def _load_variant(path: Path, study: Study, variant: Variant) -> dict | None:
           and isinstance(r.get("max_real"), list))
     return r if ok else None
 
+
+# timing fields of a variant result (moved to timing.json; results carry none)
+_TIMING_KEYS = ("wall_s",)
+_SIM_TIMING_KEYS = ("wall_s", "real_time_factor")
+
+
+def _split_timing(r: dict) -> tuple[dict, dict]:
+    """(result without timings, timings) of a computed variant result."""
+    r = dict(r)
+    t = {k: r.pop(k) for k in _TIMING_KEYS if k in r}
+    if isinstance(r.get("simulation"), dict):
+        sim = dict(r["simulation"])
+        t.update({f"simulation_{k}": sim.pop(k) for k in _SIM_TIMING_KEYS if k in sim})
+        r["simulation"] = sim
+    return r, t
+
+
+def _task(study: Study, variant: Variant) -> dict:
+    """One variant on an engine (module-level: workers import it by name)."""
+    return _compute_variant(study, variant)
+
+
+def _failed(study: Study, variant: Variant, message: str) -> dict:
+    """Result of a variant whose computation never returned (its workers died)."""
+    return {"format": FORMAT, "name": variant.name, "overrides": variant.overrides,
+            "params_hash": variant.params_hash, "settings_hash": study.settings_hash(variant),
+            "model": study.model, "frame_mode_hz": None, "attraction_per_magnet_kN": None,
+            "flux_drop_100kmh": None, "v_kmh": list(study.velocities_kmh),
+            "status": "error", "error": message, "complete": True,
+            **({} if variant.sample is None else
+               {"design": variant.design, "sample": variant.sample, "sampled": variant.sampled})}
+
+
+def _shared_study(st: Study) -> Study:
+    """What every task needs: the study without its variant list, scenarios loaded here
+    (the workers need neither the study file nor the scenario files)."""
+    import dataclasses
+
+    from mtb_mbs.model.scenario import load_scenario
+
+    paths = sorted({p for p in (st.simulation_of(v) for v in st.variants) if p})
+    return dataclasses.replace(st, variants=(), loaded_scenarios=tuple((p, load_scenario(p)) for p in paths))
+
+
 def run_study(study: Study | str | Path, out_dir: str | Path, *, progress: bool = True,
-              force: bool = False, plots: bool = True, jobs: int = 1) -> StudyResult:
+              force: bool = False, plots: bool = True, jobs: int = 1,
+              scheduler: str | None = None) -> StudyResult:
     """Compute every variant (or load its finished result), then write the summary and plots.
 
     out_dir/variants/<name>-<params_hash>.json per variant (atomic, written as
-    soon as the variant is done), out_dir/summary.csv, summary.json and PNGs.
-    ``force`` recomputes every variant; ``jobs`` > 1 computes variants in that
-    many worker processes.
+    soon as the variant is done), out_dir/summary.csv, summary.json, PNGs,
+    timing.json and, for a Monte Carlo study, the probability outputs
+    (:func:`mtb_mbs.studies.probability.write_montecarlo`). ``force``
+    recomputes every variant; ``jobs`` > 1 computes variants on a local dask
+    cluster of that many worker processes, ``scheduler`` on an existing dask
+    cluster (:class:`~mtb_mbs.studies.engine.Engine`). Ctrl-C raises
+    :class:`~mtb_mbs.studies.engine.StudyInterrupted` (finished variants kept).
     """
     from tqdm import tqdm
 
@@ -230,55 +291,71 @@ def run_study(study: Study | str | Path, out_dir: str | Path, *, progress: bool 
     st = study if isinstance(study, Study) else load_study(study)
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ParameterError(f"jobs = {jobs!r}: must be an integer >= 1")
+    engine = Engine(jobs=jobs, scheduler=scheduler)
     out = Path(out_dir)
     vdir = out / "variants"
     vdir.mkdir(parents=True, exist_ok=True)
     sh = st.settings_hash()
     t0 = time.perf_counter()
     done: dict[str, dict] = {}
-    computed, loaded, todo = [], [], []
+    timing: dict[str, dict] = {}
+    todo = []
     for var in st.variants:
         r = None if force else _load_variant(vdir / f"{var.file_stem}.json", st, var)
         if r is None:
             todo.append(var)
         else:
             done[var.name] = r
-            loaded.append(var.name)
-    bar = tqdm(total=len(st.variants), initial=len(loaded), desc=f"study {st.name}", unit="variant",
-               disable=not progress)
+    n_loaded = len(done)
+    bar = tqdm(total=len(st.variants), initial=n_loaded, desc=f"study {st.name}", unit="variant",
+               disable=not progress, smoothing=0.05)
+    if todo and engine.kind != "serial":
+        bar.set_description_str(f"study {st.name} [{engine.describe()}]")
 
     def finish(var, r):
+        r, t = _split_timing(r)
         atomic_write_text(vdir / f"{var.file_stem}.json", json.dumps(r, indent=1, default=str) + "\n")
         done[var.name] = r
-        computed.append(var.name)
+        timing[var.name] = t
         bar.set_postfix_str(var.name, refresh=False)
         bar.update(1)
 
-    if jobs == 1 or len(todo) <= 1:
-        for var in todo:
-            finish(var, _compute_variant(st, var))
-    else:
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-
-        with ProcessPoolExecutor(max_workers=min(jobs, len(todo))) as pool:
-            futs = {pool.submit(_compute_variant, st, var): var for var in todo}
-            for fut in as_completed(futs):
-                finish(futs[fut], fut.result())
+    try:
+        run_tasks(_task, _shared_study(st) if engine.kind != "serial" else st, todo,
+                  [f"{v.file_stem}-{st.settings_hash(v)}" for v in todo], finish,
+                  lambda var, msg: finish(var, _failed(st, var, msg)), engine=engine, prefix="variant")
+    except KeyboardInterrupt:
+        bar.close()
+        raise StudyInterrupted(len(done), len(st.variants)) from None
     bar.close()
     results = [done[v.name] for v in st.variants]
+    computed = [v.name for v in st.variants if v.name in timing]
+    loaded = [v.name for v in st.variants if v.name not in timing]
     rows = [summary_row(st, r) for r in results]
     res = StudyResult(study=st, out_dir=out, variants=results, computed=computed, loaded=loaded,
                       rows=rows, wall_s=time.perf_counter() - t0)
     files = [out / "summary.csv", out / "summary.json"]
-    if plots:
+    mc = None
+    if st.sample is not None:
+        from mtb_mbs.studies.probability import montecarlo_summary, write_montecarlo
+
+        mc = montecarlo_summary(st, results)
+        files += write_montecarlo(res, mc, plots=plots, progress=progress)
+    elif plots:
         files += write_plots(res)
     atomic_write_text(out / "summary.csv", _csv_text(rows))
     write_json(out / "summary.json", {
         "study": {"name": st.name, "path": st.path, "description": st.description, **st.settings(),
                   "base_scenario": st.base_scenario, "base_overrides": st.base_overrides,
                   "varied_keys": st.varied_keys, "grid": st.grid, "settings_hash": sh,
+                  "sample": None if st.sample is None else st.sample.describe(),
                   "notes": list(st.notes)},
         "variants": rows, "computed": computed, "loaded": loaded,
-        "files": [str(f) for f in files], "wall_s": res.wall_s})
-    res.files = files
+        "files": [str(Path(f).relative_to(out)) for f in files] + ["timing.json"]})
+    res.wall_s = time.perf_counter() - t0
+    write_json(out / "timing.json", {
+        "engine": engine.describe(), "wall_s": res.wall_s, "computed": len(computed),
+        "loaded": len(loaded), "variants": timing})
+    res.files = files + [out / "timing.json"]
+    res.montecarlo = mc
     return res

@@ -25,6 +25,16 @@ A study file (TOML)::
     frame.track_rod.I_m4 = [1.5e-7, 2.82e-7, 5.0e-7]
     elements.n_e = [3, 5, 7, 9]
 
+    [sample]                        # optional: Monte Carlo, n samples per design variant
+    n = 1000                        # (the variants/grid above are the designs; none: one design "base")
+    seed = 14
+    [sample.dist]
+    friction.custom.mu_k = {dist = "lognormal", median = 0.09, cv = 0.3}
+
+(the [sample] table: :mod:`mtb_mbs.studies.sampling`). A Monte Carlo study's
+variants are design x sample: ``s00042`` (one design) or ``<design>/s00042``;
+sample i has the same draw in every design (common random numbers).
+
 A simulated scenario keeps its manoeuvre and solver but runs with the
 variant's parameters (base + overrides), not with its own [params]: set
 ``base_scenario`` to the same scenario to keep its assumptions.
@@ -48,13 +58,14 @@ import numpy as np
 
 from mtb_mbs.model.params import (BrakeParams, ParameterError, params_from_dict, params_hash,
                             read_toml)
+from mtb_mbs.studies.sampling import SampleSpec, sample_from_dict, sample_overrides
 
 KMH = 1.0 / 3.6
 MODELS = ("minimal", "frame", "corner", "full")
 STUDY_KEYS = ("name", "description", "model", "velocities_kmh", "base_scenario", "simulate",
               "model_options")
-TOP_KEYS = ("study", "params", "variant", "grid")
-FORMAT = 2                      # version of the variant result files
+TOP_KEYS = ("study", "params", "variant", "grid", "sample")
+FORMAT = 3                      # version of the variant result files (3: no timings in them)
 V_MAX_KMH = 400.0
 N_V_MAX = 2000
 HOPF_TOL_KMH = 0.01             # Hopf points of the full model refined to this (Brent)
@@ -71,6 +82,9 @@ class Variant:
     params: BrakeParams
     params_hash: str
     simulate: str | bool | None = None   # scenario path, False (no simulation) or None (the study's)
+    design: str | None = None            # Monte Carlo: the design variant's name
+    sample: int | None = None            # Monte Carlo: sample index
+    sampled: dict | None = None          # Monte Carlo: sampled key -> value of this sample
 
     @property
     def file_stem(self) -> str:
@@ -92,14 +106,30 @@ class Study:
     variants: tuple            # of Variant
     grid: dict = field(default_factory=dict)   # dotted key -> list of values ({} for [[variant]])
     notes: tuple = ()          # warnings about the study (e.g. a varied key the model ignores)
+    sample: SampleSpec | None = None   # Monte Carlo ([sample]); None: a deterministic study
+    designs: tuple = ()        # Monte Carlo: (name, overrides) of every design variant, in order
+    loaded_scenarios: tuple = ()   # ((path, Scenario), ...) loaded by the client for the workers
 
     @property
-    def varied_keys(self) -> list[str]:
+    def design_keys(self) -> list[str]:
+        """Keys the design variants (or the grid) change."""
         if self.grid:
             return list(self.grid)
         keys: list[str] = []
+        if self.sample is not None:
+            for _, ov in self.designs:
+                keys += [k for k in ov if k not in keys]
+            return keys
         for v in self.variants:
             keys += [k for k in v.overrides if k not in keys]
+        return keys
+
+    @property
+    def varied_keys(self) -> list[str]:
+        """Design keys, then (Monte Carlo) the sampled keys."""
+        keys = self.design_keys
+        if self.sample is not None:
+            keys += [k for k in self.sample.keys if k not in keys]
         return keys
 
     def simulation_of(self, variant: Variant | None) -> str | None:
@@ -284,8 +314,11 @@ def study_from_dict(table: Mapping, source: str = "study", folder: Path | None =
     opts = _check_model_options(model, st.get("model_options", {}), base, src)
 
     has_var, has_grid = "variant" in table, "grid" in table
-    if has_var == has_grid:
-        raise ParameterError(f"{src}: give either [[variant]] tables or a [grid] table (exactly one)")
+    spec = sample_from_dict(table["sample"], src) if "sample" in table else None
+    if has_var and has_grid:
+        raise ParameterError(f"{src}: give either [[variant]] tables or a [grid] table, not both")
+    if not (has_var or has_grid or spec):
+        raise ParameterError(f"{src}: give [[variant]] tables, a [grid] table or a [sample] table")
     from mtb_mbs.model.scenario import load_scenario
 
     raw: list[tuple[str, dict]] = []
@@ -311,7 +344,7 @@ def study_from_dict(table: Mapping, source: str = "study", folder: Path | None =
                     var_sim[vname] = _resolve_scenario(vs, "simulate", f"{src}: variant '{vname}'", folder)
                     load_scenario(var_sim[vname])
             raw.append((vname, _flatten(vt)))
-    else:
+    elif has_grid:
         g = table["grid"]
         if not isinstance(g, Mapping) or not g:
             raise ParameterError(f"{src}: [grid] must be a non-empty table of lists per dotted key")
@@ -335,10 +368,52 @@ def study_from_dict(table: Mapping, source: str = "study", folder: Path | None =
         p = params_from_dict(ov, source=f"{src}: variant '{vname}'", base=base)
         variants.append(Variant(name=vname, overrides=ov, params=p, params_hash=params_hash(p),
                                 simulate=var_sim.get(vname)))
+    designs = ()
+    if spec is not None:
+        if not variants:
+            variants = [Variant(name="base", overrides={}, params=base, params_hash=params_hash(base))]
+        designs = tuple((d.name, d.overrides) for d in variants)
+        variants = _sample_variants(spec, variants, src)
+    if model in ("minimal", "frame"):
+        for v in variants:
+            fr = v.params.friction
+            if fr.per_element and fr.endpiece_law != fr.law:
+                raise ParameterError(f"{src}: variant '{v.name}': friction.endpiece_characteristic = "
+                                     f"{fr.endpiece_characteristic!r}: the {model} model has one contact "
+                                     "point per magnet and cannot give the endpieces their own friction "
+                                     "law; use model 'corner' or 'full'")
     st = Study(name=name, path=str(source), description=desc, model=model, model_options=opts,
                velocities_kmh=vel, base_scenario=base_scn, simulate=sim, base_params=base,
-               base_overrides=base_over, variants=tuple(variants), grid=grid)
+               base_overrides=base_over, variants=tuple(variants), grid=grid, sample=spec,
+               designs=designs)
     return dataclasses.replace(st, notes=tuple(_notes(st)))
+
+
+def _sample_variants(spec: SampleSpec, designs: list, src: str) -> list:
+    """design x sample variants; sample i has the same draw in every design."""
+    for d in designs:
+        both = sorted(set(d.overrides) & set(spec.keys))
+        if both:
+            raise ParameterError(f"{src}: {both[0]} is both sampled ([sample.dist]) and set by "
+                                 f"variant '{d.name}'; a design sets fixed keys only")
+    one = len(designs) == 1 and designs[0].name == "base"
+    out = []
+    for i in range(spec.n):
+        draw = spec.draw(i)
+        for d in designs:
+            custom = {"friction.custom": d.params.friction.custom,
+                      "friction.endpiece_custom": d.params.friction.endpiece_custom}
+            sov = sample_overrides(draw, custom, src)
+            vname = f"s{i:05d}" if one else f"{d.name}/s{i:05d}"
+            try:
+                p = params_from_dict(sov, source=f"{src}: sample {i} ({vname})", base=d.params)
+            except ParameterError as exc:
+                raise ParameterError(f"{exc} (the distributions in [sample.dist] reach values the "
+                                     "parameter does not allow: truncate them with low/high)") from None
+            out.append(Variant(name=vname, overrides={**d.overrides, **sov}, params=p,
+                               params_hash=params_hash(p), simulate=d.simulate, design=d.name,
+                               sample=i, sampled=draw))
+    return out
 
 
 _MOTIONAL_KEYS = ("magnet.Rv_inf_per_H", "magnet.v_e_m_per_s", "magnet.lead_decay")

@@ -21,15 +21,23 @@ class StudyResult:
     rows: list                     # summary rows
     files: list = field(default_factory=list)
     wall_s: float = 0.0
+    montecarlo: dict | None = None     # Monte Carlo statistics (mtb_mbs.studies.probability)
 
 
 def summary_row(study: Study, r: dict) -> dict:
     """One row of summary.csv/summary.json."""
     sim = r.get("simulation") or {}
+    if study.sample is not None:            # Monte Carlo: design, sample index and the draw
+        sampled = r.get("sampled") or {}
+        head = {"name": r["name"], "design": r.get("design"), "sample": r.get("sample"),
+                **{k: r["overrides"].get(k) for k in study.design_keys},
+                **{k: sampled.get(k) for k in study.sample.keys}}
+    else:
+        head = {"name": r["name"],
+                "changed": "; ".join(f"{k}={_fmt_value(v)}" for k, v in r["overrides"].items()),
+                **{k: r["overrides"].get(k) for k in study.varied_keys}}
     row = {
-        "name": r["name"],
-        "changed": "; ".join(f"{k}={_fmt_value(v)}" for k, v in r["overrides"].items()),
-        **{k: r["overrides"].get(k) for k in study.varied_keys},
+        **head,
         "status": r.get("status"),
         "frame_mode_hz": r["frame_mode_hz"],
         "attraction_per_magnet_kN": r["attraction_per_magnet_kN"],
@@ -44,7 +52,6 @@ def summary_row(study: Study, r: dict) -> dict:
                                       max((x for x in r["frame_pair_real"] if x is not None), default=None)),
         "frame_pair_hopf_v_kmh": [h["v_kmh"] for h in r.get("frame_pair_hopf", [])],
         "params_hash": r["params_hash"],
-        "wall_s": r.get("wall_s"),
     }
     if study.any_simulation:
         row.update({"sim_dominant_frequency_hz": sim.get("dominant_frequency_hz"),
