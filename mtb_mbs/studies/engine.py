@@ -132,11 +132,10 @@ def run_tasks(func: Callable[[Any, Any], Any], shared: Any, items: Sequence, key
     futures = []
     try:
         shared_f = client.scatter(shared, broadcast=True, hash=False)
-        by_key = {}
-        for it, k in zip(items, keys):
-            f = client.submit(func, shared_f, it, key=f"mtb-{prefix}-{k}")
-            by_key[f.key] = it
-            futures.append(f)
+        # one graph update for all items (client.map), keys content addressed
+        futures = client.map(func, [shared_f] * len(items), list(items),
+                             key=[f"mtb-{prefix}-{k}" for k in keys])
+        by_key = {f.key: it for f, it in zip(futures, items)}
         for fut in as_completed(futures, loop=client.loop):
             it = by_key[fut.key]
             try:
