@@ -19,30 +19,11 @@ import pytest
 
 from mtb_mbs import studies as S
 from mtb_mbs.studies import StudyEngineError
+from test_study_montecarlo import MC as MC_STUDY
 
 ROOT = Path(__file__).resolve().parent.parent
 
-MC = """
-    [study]
-    name = "mc_dask"
-    model = "minimal"
-    velocities_kmh = {from = 30.0, to = 2.0, n = 6}
-    [params]
-    damping.modal_damping_ratio = 0.003
-    friction.characteristic = "custom"
-    friction.custom = {law = "stribeck", mu_s = 0.2, mu_k = 0.09, v_s_kmh = 15.0, exponent = 2.0}
-    [sample]
-    n = 8
-    seed = 3
-    [sample.dist]
-    friction.custom.mu_k = {dist = "lognormal", median = 0.09, cv = 0.3, low = 0.04, high = 0.18}
-    damping.modal_damping_ratio = {dist = "uniform", low = 0.001, high = 0.006}
-    [[variant]]
-    name = "ref"
-    [[variant]]
-    name = "stiff"
-    frame.track_rod.I_m4 = 5.0e-7
-"""
+MC = MC_STUDY.replace("N_SAMPLES", "8")     # 2 designs x 8 samples, minimal model
 
 # about one second per variant (1500 velocities of the frame model): long enough to kill mid-task
 SLOW = """

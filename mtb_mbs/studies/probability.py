@@ -45,6 +45,7 @@ import numpy as np
 from scipy import stats
 
 from mtb_mbs.studies.spec import Study, _fmt_value
+from mtb_mbs.studies.summary import _csv_text as _csv
 
 DEFAULT_EDGES_KMH = (5.0, 10.0, 20.0, 30.0, 50.0, 80.0, 120.0, 200.0, 300.0)
 QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
@@ -256,21 +257,6 @@ def montecarlo_summary(study: Study, results: list[dict]) -> dict:
 
 # ---------------------------------------------------------------------------
 # files
-
-
-def _csv(rows: list[dict]) -> str:
-    import csv
-
-    keys: list[str] = []
-    for r in rows:
-        keys += [k for k in r if k not in keys]
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=keys, lineterminator="\n")
-    w.writeheader()
-    for r in rows:
-        w.writerow({k: ("" if r.get(k) is None else f"{r[k]:.6g}" if isinstance(r.get(k), float)
-                        else r[k]) for k in keys})
-    return buf.getvalue()
 
 
 def _fmt(v) -> str:
