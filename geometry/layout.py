@@ -56,13 +56,13 @@ class BeamSection:
     shear_factor κ: 0 means Euler–Bernoulli; κ > 0 adds Timoshenko shear
     flexibility with shear area κA (κ ≈ 0.44 for a square hollow section
     bending about a side axis, 5/6 for a solid rectangle).
-    Default: steel square hollow section 60 x 60 x 4 mm (the reference connecting beam).
+    Default: steel square hollow section 90 x 90 x 4 mm (the reference connecting beam).
     """
 
     E_Pa: float = 210e9
     G_Pa: float = 81e9
-    A_m2: float = 8.96e-4
-    I_m4: float = 4.707e-7
+    A_m2: float = 1.376e-3
+    I_m4: float = 1.6998e-6
     shear_factor: float = 0.0
     _section = "beam"
 
@@ -117,7 +117,7 @@ class ElementLayout:
     endpiece_length_m: float = 0.15
     gap_m: float = 0.01
     pole_width_m: float = 0.0325
-    intermediate_clearance: bool = False
+    intermediate_clearance: bool = True
     _section = "elements"
 
     def __post_init__(self):
@@ -130,12 +130,13 @@ class ElementLayout:
             raise GeometryError(f"elements.intermediate_clearance = {self.intermediate_clearance!r}: must be true or false")
 
 
-# Calibrated reference sections (geometry.modal.calibration_report): with the attachments below the
-# second asymmetric structural mode, magnets attracted (1.6 MN/m per magnet), is at 27.96 Hz.
-# Track rod: steel tube Ø60.3 x 4 mm (A = 7.07e-4 m², I = 2.82e-7 m⁴);
-# connecting beam: steel SHS 60 x 60 x 4 mm (A = 8.96e-4 m², I = 4.71e-7 m⁴).
-REFERENCE_TRACK_ROD = round_tube_section(0.0603, 0.004)
-REFERENCE_CONN_BEAM = square_hollow_section(0.060, 0.004)
+# Calibrated reference sections (docs/model.md §5, geometry.modal.calibration_report): with the attachments
+# below and the magnets attracted, the second asymmetric in-plane mode is at 28.1 Hz, its corners rotating
+# about pivots on the connecting-beam axis 0.34 m inboard of the rail centre line.
+# Track rod: steel tube Ø88.9 x 4.5 mm (A = 1.19e-3 m², I = 1.07e-6 m⁴);
+# connecting beam: steel SHS 90 x 90 x 4 mm (A = 1.38e-3 m², I = 1.70e-6 m⁴).
+REFERENCE_TRACK_ROD = round_tube_section(0.0889, 0.0045)
+REFERENCE_CONN_BEAM = square_hollow_section(0.090, 0.004)
 
 
 @dataclass(frozen=True)
@@ -162,10 +163,10 @@ class FrameLayout:
     magnet_length_m: float = 1.0
     magnet_mass_kg: float = 180.0
     magnet_yaw_inertia_kgm2: float = 15.5
-    track_rod_attach_xi_m: float = 0.35
+    track_rod_attach_xi_m: float = 0.45
     track_rod_attach_eta_m: float = 0.12
     conn_beam_attach_xi_m: float = 0.30
-    conn_beam_attach_eta_m: float = 0.12
+    conn_beam_attach_eta_m: float = 0.33
     track_rod: BeamSection = field(default_factory=lambda: REFERENCE_TRACK_ROD)
     conn_beam: BeamSection = field(default_factory=lambda: REFERENCE_CONN_BEAM)
     pad_stiffness_N_per_m: float = 2.0e7

@@ -57,15 +57,19 @@ def corner_lateral_stiffness(xi_m, k_N_per_m) -> np.ndarray:
     return np.kron(np.eye(4), blk)
 
 
-# Calibration load case: per magnet k_y = 1.6 MN/m, distributed ∝ element length (MODEL §9).
+# Calibration load case (MODEL §9): the magnetic lateral stiffness of the attracted reference magnet,
+# 1.6 MN/m over all its elements (k_e ∝ A_e); with the intermediate elements held with clearance only the
+# endpieces' share acts on the magnet body.
 CALIBRATION_LATERAL_STIFFNESS_N_PER_M = 1.6e6
 
 
 def calibration_extra_stiffness(frame: FrameLayout, elements: ElementLayout | None = None,
                                 k_y_N_per_m: float = CALIBRATION_LATERAL_STIFFNESS_N_PER_M) -> np.ndarray:
-    """K_extra of the calibration: per magnet k_y distributed over the elements ∝ length_e at ξ_e."""
+    """K_extra of the calibration: k_y per magnet shared by all elements ∝ length_e at ξ_e, of which the
+    elements fixed to the body (no clearance) act on the magnet."""
     ea: ElementArrays = element_layout_arrays(frame, elements or ElementLayout())
-    return corner_lateral_stiffness(ea.xi_m, k_y_N_per_m * ea.length_m / ea.length_m.sum())
+    k = k_y_N_per_m * ea.length_m / ea.length_m.sum() * (~np.asarray(ea.clearance, dtype=bool))
+    return corner_lateral_stiffness(ea.xi_m, k)
 
 
 @dataclass(frozen=True)
@@ -203,6 +207,13 @@ def frame_modes(frame: FrameLayout, K_extra=None, n_sub: int = 8, fs: FrameStiff
         else:
             sp = {k: 0.0 for k in ("track rods", "connecting beams", "bending", "pads", "extra")}
         dominant = max((("yaw", fpsi), ("lateral y", fy), ("longitudinal x", fx)), key=lambda t: t[1])[0]
+        dominant += "-dominated"
+        piv = _pivots(w)
+        r_piv = np.hypot(piv[:, 0], piv[:, 1])
+        if np.all(np.isfinite(r_piv)) and r_piv.max() <= 0.5 * frame.magnet_length_m:
+            # a rigid rotation of every corner about a pivot on the magnet or its brackets
+            dominant = (f"corner rotation about pivots (ξ, η) = ({piv[0, 0]:+.3f}, {piv[0, 1]:+.3f}) m "
+                        f"(corner 1)")
         beams = sp["track rods"] + sp["connecting beams"]
         if U <= 0 or freq[i] < 1e-6 * max(freq.max(), 1e-300):
             strain = "rigid-body mode (no strain energy)"
@@ -211,7 +222,7 @@ def frame_modes(frame: FrameLayout, K_extra=None, n_sub: int = 8, fs: FrameStiff
                       f"track rods {_pct(sp['track rods'])}, connecting beams {_pct(sp['connecting beams'])}), "
                       f"pads {_pct(sp['pads'])}, K_extra {_pct(sp['extra'])}")
         yaw_txt = f"corners yaw {_yaw_pattern(lab)}" if fpsi >= 0.05 else "corners translate, hardly yaw"
-        desc.append(f"{lab} {freq[i]:.2f} Hz: {dominant}-dominated (kinetic energy yaw {_pct(fpsi)}, "
+        desc.append(f"{lab} {freq[i]:.2f} Hz: {dominant} (kinetic energy yaw {_pct(fpsi)}, "
                     f"y {_pct(fy)}, x {_pct(fx)}); {yaw_txt}; {strain}")
         labels.append(lab)
         s_lo.append(a)
@@ -229,7 +240,11 @@ def mode_pivots(frame_modes: FrameModes, index: int) -> np.ndarray:
 
     From x = η_P ψ, y = −ξ_P ψ (pivot_transform): η_P = x/ψ, ξ_P = −y/ψ; inf where ψ = 0 (pure translation).
     """
-    w = np.asarray(frame_modes.shapes)[:, index].reshape(4, 3)
+    return _pivots(np.asarray(frame_modes.shapes)[:, index])
+
+
+def _pivots(shape) -> np.ndarray:
+    w = np.asarray(shape, dtype=float).reshape(4, 3)
     scale = np.abs(w).max()
     out = np.full((4, 2), np.inf)
     for k in range(4):

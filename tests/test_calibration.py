@@ -34,10 +34,28 @@ def test_current_time_constant_between_02_and_06_s(d):
 
 
 def test_second_asymmetric_mode_at_28_Hz_with_corners_yawing(d):
+    """MODEL §9: 28 ± 1 Hz, each corner rotating rigidly (about a pivot on the magnet or its brackets,
+    within half a magnet length of its centre) while the beams bend (thesis §3.2)."""
     assert 27.0 <= d["second_asymmetric_mode_hz"] <= 29.0
     modes = attracted_modes(load_params())
     i = modes.second_asymmetric()
-    assert modes.yaw_fraction[i] > 0.5, modes.description[i]
+    piv = np.asarray(d["mode_pivots_xi_eta_m"])
+    assert np.all(np.hypot(piv[:, 0], piv[:, 1]) < 0.5 * load_params().frame.magnet_length_m), piv
+    assert modes.energy_split[i]["bending"] > 0.7, modes.description[i]
+    assert "corner rotation" in modes.description[i]
+
+
+def test_pivot_of_the_28_Hz_mode_sits_on_the_connecting_beam_axis(d):
+    """The connecting beam is axially stiff and in this mode (front and rear magnets of a side yawing in
+    antiphase) its two attachment points keep their x distance: the pivot of each corner lies on the
+    beam axis, η_P = ∓ conn_beam_attach_eta_m (docs/model.md §5), at ξ_P = 0 by the mode's symmetry."""
+    p = load_params()
+    piv = np.asarray(d["mode_pivots_xi_eta_m"])
+    eta_cb = p.frame.conn_beam_attach_eta_m
+    np.testing.assert_allclose(np.abs(piv[:, 1]), eta_cb, rtol=0.05)
+    np.testing.assert_allclose(piv[:, 0], 0.0, atol=1e-6)
+    # the left magnets' pivots are inboard (−y), the right magnets' inboard (+y)
+    assert piv[0, 1] < 0 and piv[3, 1] < 0 and piv[1, 1] > 0 and piv[2, 1] > 0
 
 
 def test_motional_flux_drop_20_to_30_percent_leading_endpiece_most(d):

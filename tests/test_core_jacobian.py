@@ -95,7 +95,7 @@ def test_core_jacobian_quarter_rows_with_own_inputs(params):
     {"elements.intermediate_clearance": True},
     {"magnet.motional_speed": "sliding", "elements.intermediate_clearance": False},
     {"magnet.motional_speed": "sliding", "elements.intermediate_clearance": True},
-    {"friction.endpiece_characteristic": "steep2"},
+    {"friction.endpiece_characteristic": "weld"},
     {"friction.endpiece_characteristic": "custom",
      "friction.endpiece_custom": {"law": "tabulated", "v_kmh": [0, 5, 12, 40], "mu": [0.4, 0.3, 0.1, 0.08]}},
 ], ids=["clearance", "sliding-mmf", "sliding-mmf+clearance", "endpiece-law", "endpiece-tabulated"])

@@ -128,12 +128,15 @@ def test_second_asymmetric_is_the_calibrated_corner_yaw_mode(attracted):
     assert attracted.labels[i][0] == "A"
     assert np.allclose(P_LONGITUDINAL @ w, -w, atol=1e-8)
     assert attracted.second_asymmetric_mac > 0.95
-    assert attracted.yaw_fraction[i] > 0.7                     # yaw dominates the kinetic energy
     sp = attracted.energy_split[i]
     assert sp["track rods"] + sp["connecting beams"] > 0.5 and sp["bending"] > 0.5
-    piv = mode_pivots(attracted, i)                             # pivots on/near the magnets
-    assert np.all(np.abs(piv[:, 0]) < F0.magnet_length_m / 2) and np.all(np.abs(piv[:, 1]) < 0.3)
-    assert "yaw-dominated" in attracted.description[i]
+    piv = mode_pivots(attracted, i)                             # pivots on the magnets or their brackets
+    assert np.all(np.hypot(piv[:, 0], piv[:, 1]) < F0.magnet_length_m / 2)
+    # the kinetic energy is that of a rotation about the pivot: yaw I ψ² against m |r_P|² ψ²
+    m, I = F0.magnet_mass_kg, F0.magnet_yaw_inertia_kgm2
+    r2 = np.sum(piv**2, axis=1).mean()
+    assert attracted.yaw_fraction[i] == pytest.approx(I / (I + m * r2), rel=1e-6)
+    assert "corner rotation about pivots" in attracted.description[i]
     # it is not the second mode antisymmetric about the longitudinal axis in plain frequency order:
     # the frame's lateral suspension modes on the magnetic springs come first
     assert attracted.antisymmetric_longitudinal().index(i) >= 1

@@ -558,6 +558,11 @@ CHARACTERISTICS: Mapping[str, FrictionLaw] = MappingProxyType({
     "high": StribeckLaw(mu_s=0.20, mu_k=0.12, v_s_m_s=20.0 * KMH, exponent=2.0),
     "steep1": StribeckLaw(mu_s=0.20, mu_k=0.10, v_s_m_s=14.0 * KMH, exponent=2.0),
     "steep2": StribeckLaw(mu_s=0.20, mu_k=0.08, v_s_m_s=10.0 * KMH, exponent=2.0),
+    # critical contact conditions (docs/model.md §4, §6): a contaminated rail head (a thin film of water
+    # with leaf residue or oil traces) with a large static-to-kinetic drop; weld formations on the
+    # endpieces (Paper E), used as friction.endpiece_characteristic
+    "contaminated": StribeckLaw(mu_s=0.25, mu_k=0.05, v_s_m_s=10.0 * KMH, exponent=2.0),
+    "weld": StribeckLaw(mu_s=0.40, mu_k=0.06, v_s_m_s=8.0 * KMH, exponent=2.0),
 })
 
 
