@@ -1,12 +1,18 @@
-"""`mtb-mbs stability`: linear stability of the reduced models over a
-quasi-static braking manoeuvre (thesis §3.3-3.5, MODEL §7-8).
+"""`mtb-mbs stability`: linear stability of the reduced models and of the full
+28-state model over a quasi-static braking manoeuvre (thesis §3.3-3.5, MODEL §7-8).
 
 Prints per velocity the largest real part of the eigenvalues and its
 frequency, the Hopf points (velocity, frequency) and the effective energy
 input per period ΔE_P split by mechanism (thesis Eq. 5, for a critical-mode
 amplitude of 1 mrad); ``--json`` prints the same as JSON (keys v_kmh,
-max_real, freq_hz, crit_real, crit_freq_hz, hopf, energy, ...); ``-o DIR``
+max_real, freq_hz, crit_real, crit_freq_hz, crit_mode, hopf, energy, ...); ``-o DIR``
 writes stability.json and PNG plots.
+
+Every Hopf point and the critical pair at every velocity carry the name of the
+mode by its shape (``mode``: "corner yaw" = the frame's ≈ 28 Hz second asymmetric
+mode, "symmetric yaw", "longitudinal", "lateral"; see ``mtb_mbs.mbs.full_system``).
+For the full model (``--model full``) the energy split is that of the corner-yaw
+mode (tracked by shape over the whole range), amplitude 1 mrad of corner 1's yaw.
 """
 from __future__ import annotations
 
@@ -17,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 KMH = 1.0 / 3.6
+FULL = ("full",)
 
 
 def register(subparsers) -> None:
@@ -24,8 +31,10 @@ def register(subparsers) -> None:
     from mtb_mbs.stability.control import STRATEGIES
 
     s = subparsers.add_parser("stability", help="eigenvalues, Hopf points and energy split of a "
-                              "reduced model over velocity")
-    s.add_argument("--model", choices=MODELS, default="minimal")
+                              "reduced model or the full model over velocity")
+    s.add_argument("--model", choices=MODELS + FULL, default="minimal",
+                   help="minimal, frame, corner (reduced models) or full (the 28-state full model, "
+                        "the Exudyn model's equations); default: %(default)s")
     s.add_argument("--friction", metavar="NAME", help="friction characteristic (e.g. dry, high, "
                    "steep1, steep2, rational-dry)")
     s.add_argument("--control", choices=STRATEGIES, default="none",
@@ -76,11 +85,31 @@ def parse_overrides(items) -> dict:
     return out
 
 
+def make_system(model_name: str, params, **options):
+    """A reduced model by name, or the full model ("full": ``mbs.full_system.FullSystem``)."""
+    if model_name in FULL:
+        from mtb_mbs.mbs.full_system import FullSystem
+        from mtb_mbs.reduced import ModelError
+        try:
+            return FullSystem(params, **options)
+        except TypeError as exc:
+            raise ModelError(f"model 'full': invalid option ({exc})") from None
+    from mtb_mbs.reduced import make_model
+    return make_model(model_name, params, **options)
+
+
+def mode_of(system, eig, k) -> str | None:
+    """Name of the mode of eigenvector k by its shape (None if the system cannot tell)."""
+    if k is None:
+        return None
+    fn = getattr(system, "mode_name_of", None)
+    return None if fn is None else fn(eig.eigvecs[:, k])
+
+
 def analyse(model_name: str, params, *, control: str = "none", gain: float | None = None,
             v_max_kmh: float = 150.0, v_min_kmh: float = 0.5, n: int = 150,
             model_options: dict | None = None) -> dict:
     """The whole analysis as a JSON-able dict (also used by docs/make_figures.py)."""
-    from mtb_mbs.reduced import make_model
     from mtb_mbs.stability import energy_linear_mode, find_hopf_points, velocity_grid_kmh
     from mtb_mbs.stability.control import (ControlError, check_control, closed_loop_jacobian,
                                            closed_loop_sweep, feedback_gain, linearize,
@@ -89,10 +118,10 @@ def analyse(model_name: str, params, *, control: str = "none", gain: float | Non
     from mtb_mbs.stability.jacobian import system_jacobian
 
     check_control(control, gain if control == "anti-phase" else (None if gain is None else gain))
-    model = make_model(model_name, params, **(model_options or {}))
+    model = make_system(model_name, params, **(model_options or {}))
     if control != "none" and model.flux_index is None:
         raise ControlError(f"--control {control}: active control (thesis §3.4) is defined for the "
-                           "quarter models 'minimal' and 'corner', not for model 'frame'")
+                           f"quarter models 'minimal' and 'corner', not for model '{model_name}'")
     v = velocity_grid_kmh(v_max_kmh, v_min_kmh, n) * KMH
     out = {"model": model_name, "description": model.describe(), "control": control}
     k = 0.0
@@ -111,12 +140,28 @@ def analyse(model_name: str, params, *, control: str = "none", gain: float | Non
             lin = linearize(model, vv, x0)
             return closed_loop_jacobian(lin, feedback_gain(lin, control, k))
     hopf = find_hopf_points(model, sweep, jacobian=jac)
+    hopf_rows = []
+    for h in hopf:
+        d = h.as_dict()
+        x0h = model.steady_state(h.v_v) if getattr(model, "steady_state", None) else None
+        if x0h is not None:
+            Jh = system_jacobian(model, x0h, h.v_v) if jac is None else jac(x0h, h.v_v)
+            eh = eigen_of_jacobian(Jh, h.v_v, x0h)
+            d["mode"] = mode_of(model, eh, eh.crit)
+        hopf_rows.append(d)
     energy = {}
     rows = []
+    crit_mode = []
+    track = getattr(model, "mode_eigen", None)   # the full model: energy of the corner-yaw mode
     for vv, x0 in zip(sweep.v_v, sweep.x0):
         J = system_jacobian(model, x0, vv) if jac is None else jac(x0, vv)
         e = eigen_of_jacobian(J, vv, x0)
-        rows.append(None if e.crit is None else energy_linear_mode(model, vv, e))
+        crit_mode.append(mode_of(model, e, e.crit))
+        if track is not None:
+            e = track(e)
+            rows.append(None if e is None else energy_linear_mode(model, vv, e, coord=2))
+        else:
+            rows.append(None if e.crit is None else energy_linear_mode(model, vv, e))
     keys = next((list(r.terms) for r in rows if r is not None), [])
     for key in keys:
         energy[key] = [None if r is None else r.terms[key] for r in rows]
@@ -126,8 +171,10 @@ def analyse(model_name: str, params, *, control: str = "none", gain: float | Non
         "freq_hz": sweep.freq_hz.tolist(),
         "crit_real": [None if not np.isfinite(x) else float(x) for x in sweep.crit_real],
         "crit_freq_hz": [None if not np.isfinite(x) else float(x) for x in sweep.crit_freq_hz],
-        "hopf": [h.as_dict() for h in hopf], "energy": energy,
+        "crit_mode": crit_mode,
+        "hopf": hopf_rows, "energy": energy,
         "energy_amplitude_rad": 1e-3,
+        "energy_mode": "corner yaw" if track is not None else "critical pair",
         "unstable_everywhere": bool(np.all(sweep.max_real > 0)),
     })
     return out

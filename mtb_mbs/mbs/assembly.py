@@ -62,6 +62,8 @@ class Drive:
     v_v(t) = max(v_end, v0 + a·t) for a < 0 (min for a > 0): a constant
     deceleration manoeuvre (thesis Fig. 3a: −1.5 m/s²). u_B(t) = u_before for
     t < t_on, u_on for t_on ≤ t < t_off, 0 afterwards (current shutdown).
+    ``disturbance``: external yaw moments on the corners (scenario [excitation]), added to the
+    generalized forces of the frame; None or inactive: none.
     """
 
     v0_m_s: float
@@ -71,6 +73,7 @@ class Drive:
     t_on_s: float = 0.0
     t_off_s: float = math.inf
     u_before_V: float = 0.0
+    disturbance: object = None   # model.disturbance.Disturbance (external yaw moments) or None
 
     @property
     def array(self) -> np.ndarray:
@@ -392,18 +395,24 @@ class MbsModel:
         x1 = mbs.systemData.GetODE1Coordinates(configuration=_CUR)
         dr = self.drive
         if self._pk.law is None:
-            return _ode2_stage(t, np.array(q), np.array(q_t), x1, self.idx1, dr.array, self._pk.geo,
-                               self._pk.par, self._pk.flags, self._cache, self._counter)
-        q = np.asarray(q, dtype=float)
-        qd = np.asarray(q_t, dtype=float)
-        phi = np.asarray(x1, dtype=float)[self.idx1]
-        v, u = dr.v(t), dr.u(t)
-        c = self._cache
-        if (c[_C_VALID] == 1.0 and c[_C_T] == t and c[_C_V] == v and c[_C_U] == u
-                and np.array_equal(c[_C_Q:_C_Q + 12], q) and np.array_equal(c[_C_QD:_C_QD + 12], qd)
-                and np.array_equal(c[_C_PHI:_C_PHI + 4], phi)):
-            return c[_C_F:_C_F + 12].copy()
-        return self._rates(t, q, qd, phi, v, u)[0]
+            Q = _ode2_stage(t, np.array(q), np.array(q_t), x1, self.idx1, dr.array, self._pk.geo,
+                            self._pk.par, self._pk.flags, self._cache, self._counter)
+        else:
+            q = np.asarray(q, dtype=float)
+            qd = np.asarray(q_t, dtype=float)
+            phi = np.asarray(x1, dtype=float)[self.idx1]
+            v, u = dr.v(t), dr.u(t)
+            c = self._cache
+            if (c[_C_VALID] == 1.0 and c[_C_T] == t and c[_C_V] == v and c[_C_U] == u
+                    and np.array_equal(c[_C_Q:_C_Q + 12], q) and np.array_equal(c[_C_QD:_C_QD + 12], qd)
+                    and np.array_equal(c[_C_PHI:_C_PHI + 4], phi)):
+                Q = c[_C_F:_C_F + 12].copy()
+            else:
+                Q = self._rates(t, q, qd, phi, v, u)[0]
+        dist = dr.disturbance
+        if dist is not None:   # external yaw moments (scenario [excitation]), not part of the force cache
+            Q = Q + dist.generalized_force(t)
+        return Q
 
     # ------------------------------------------------------------------ state
     def get_state(self, configuration=_CUR):

@@ -47,8 +47,10 @@ def drive_from_scenario(sc: Scenario) -> Drive:
     t_on = m.voltage_step_s if m.voltage_step_s is not None else 0.0
     t_off = m.current_shutdown_s if m.current_shutdown_s is not None else math.inf
     v_end = m.v_end_m_s if m.deceleration_m_s2 > 0 else m.v0_m_s
+    ex = sc.excitation
     return Drive(v0_m_s=m.v0_m_s, accel_m_s2=-m.deceleration_m_s2, v_end_m_s=v_end, u_on_V=u,
-                 t_on_s=t_on, t_off_s=t_off, u_before_V=0.0)
+                 t_on_s=t_on, t_off_s=t_off, u_before_V=0.0,
+                 disturbance=ex if (ex is not None and ex.active) else None)
 
 
 def initial_state(model: MbsModel, sc: Scenario):

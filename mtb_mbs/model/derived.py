@@ -18,6 +18,7 @@ from . import core as mc
 from .params import BrakeParams
 
 KMH = 1.0 / 3.6
+CORNER_YAW = "corner yaw"
 
 
 def reference_state(p: BrakeParams, v_v: float = 0.0):
@@ -33,6 +34,45 @@ def attracted_modes(p: BrakeParams) -> FrameModes:
     core, phi, _ = reference_state(p)
     K_mag = mc.magnetic_lateral_stiffness(core, phi)
     return frame_modes(p.frame, K_extra=K_mag)
+
+
+def mode_name(modes, index: int) -> str:
+    """Short name of frame mode ``index`` of ``modes`` (``geometry.modal.FrameModes``): "corner yaw"
+    (the second asymmetric mode), "symmetric yaw" (S-S with yaw), "longitudinal" / "lateral" (the
+    kinetic energy mostly in x / y), else "<label> yaw"."""
+    if index == modes.second_asymmetric():
+        return CORNER_YAW
+    lab = modes.labels[index]
+    yaw = float(modes.yaw_fraction[index])
+    sh = np.asarray(modes.shapes)[:, index]
+    kx, ky = float(np.sum(sh[0::3] ** 2)), float(np.sum(sh[1::3] ** 2))   # equal masses: KE ∝ Σ w²
+    if lab == "S-S" and yaw > 0.1:
+        return "symmetric yaw"
+    if yaw < 0.5:
+        return "longitudinal" if kx > ky else "lateral"
+    return f"{lab} yaw"
+
+
+@dataclass(frozen=True)
+class ModeMatch:
+    """Best match of an eigenvector with the frame modes."""
+    index: int            # frame mode index
+    name: str             # mode_name
+    label: str            # symmetry label, e.g. "A-S"
+    frame_hz: float       # undamped frequency of that frame mode (magnets attracted, v = 0)
+    mac: float            # mass-weighted MAC in [0, 1]
+
+
+def match_frame_mode(modes, M, w) -> ModeMatch:
+    """The frame mode (of ``modes``) that the corner motion w (12,) (complex allowed) resembles
+    most, by the mass-weighted MAC_i = |w_iᵀ M w|² / (wᴴ M w) with mass-normalized w_i."""
+    w = np.asarray(w)
+    W = np.asarray(modes.shapes)
+    den = float(np.real(np.conj(w) @ M @ w))
+    mac = np.abs(W.T @ M @ w) ** 2 / max(den, 1e-300)
+    j = int(np.argmax(mac))
+    return ModeMatch(index=j, name=mode_name(modes, j), label=modes.labels[j],
+                     frame_hz=float(modes.freq_hz[j]), mac=float(mac[j]))
 
 
 @dataclass(frozen=True)

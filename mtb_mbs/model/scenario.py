@@ -24,6 +24,12 @@
     [model]
     frame = "condensed"                 # or "beams" (Exudyn beam elements, implicit solver)
     kinematics = "exact"
+    [excitation]                        # optional: disturbance yaw moment on each corner
+    yaw_moment_rms_Nm = 0.0             # (model.disturbance: multisine, seeded); 0 = none
+    band_low_hz = 5.0
+    band_high_hz = 60.0
+    n_lines = 64
+    seed = 0
 
 Any unknown key, wrong type or out-of-range value raises
 ``mtb_mbs.model.params.ParameterError`` naming the file and the key.
@@ -35,6 +41,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from mtb_mbs.model.disturbance import Disturbance
 from mtb_mbs.model.params import BrakeParams, ParameterError, load_params, read_toml
 
 KMH = 1.0 / 3.6
@@ -45,7 +52,7 @@ METHODS = ("DOPRI5", "RK44", "RK67", "ODE23", "ExplicitEuler", "ExplicitMidpoint
 EXPLICIT = ("DOPRI5", "RK44", "RK67", "ODE23", "ExplicitEuler", "ExplicitMidpoint", "RK33")
 # not Exudyn: the compiled Rosenbrock integrator on the plain full-model RHS with its exact Jacobian
 COMPILED = ("RODAS4",)
-TOP_KEYS = ("name", "description", "params", "manoeuvre", "solver", "model")
+TOP_KEYS = ("name", "description", "params", "manoeuvre", "solver", "model", "excitation")
 
 
 @dataclass(frozen=True)
@@ -94,6 +101,7 @@ class Scenario:
     manoeuvre: Manoeuvre
     solver: SolverOptions
     model: ModelChoice = field(default_factory=ModelChoice)
+    excitation: Disturbance = field(default_factory=Disturbance)
 
 
 # (type, lo, hi, lo_inclusive, hi_inclusive) or a tuple of allowed strings
@@ -120,6 +128,13 @@ _RULES: dict[str, dict[str, Any]] = {
         "frame": ("condensed", "beams"),
         "kinematics": ("exact", "linear"),
     },
+    "excitation": {
+        "yaw_moment_rms_Nm": (float, 0.0, 1e5, True, False),
+        "band_low_hz": (float, 0.0, 1e4, False, True),
+        "band_high_hz": (float, 0.0, 1e4, False, True),
+        "n_lines": (int, 1, 4096, True, True),
+        "seed": (int, 0, 2**32 - 1, True, True),
+    },
 }
 
 
@@ -142,7 +157,14 @@ def _check_table(path: str, section: str, table, cls):
                 raise ParameterError(f"{where}: must be one of {', '.join(rule)}")
             out[key] = value
             continue
-        _, lo, hi, li, hinc = rule
+        typ, lo, hi, li, hinc = rule
+        if typ is int:
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ParameterError(f"{where}: must be an integer in {_fmt_range(lo, hi, li, hinc)}")
+            if not ((value >= lo if li else value > lo) and (value <= hi if hinc else value < hi)):
+                raise ParameterError(f"{where}: must be in {_fmt_range(lo, hi, li, hinc)}")
+            out[key] = int(value)
+            continue
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ParameterError(f"{where}: must be a number in {_fmt_range(lo, hi, li, hinc)}")
         v = float(value)
@@ -187,6 +209,14 @@ def load_scenario(scenario: str | Path | None = None) -> Scenario:
     man = _check_table(ps, "manoeuvre", table.get("manoeuvre", {}), Manoeuvre)
     sol = _check_table(ps, "solver", table.get("solver", {}), SolverOptions)
     mod = _check_table(ps, "model", table.get("model", {}), ModelChoice)
+    exc = table.get("excitation", {})
+    ex = dict(exc) if isinstance(exc, dict) else exc
+    if isinstance(ex, dict):
+        lo, hi = ex.get("band_low_hz", 5.0), ex.get("band_high_hz", 60.0)
+        if isinstance(lo, (int, float)) and isinstance(hi, (int, float)) and not lo < hi:
+            raise ParameterError(f"{ps}: excitation.band_low_hz = {lo!r}: must be < excitation.band_high_hz "
+                                 f"= {hi!r}")
+    excitation = _check_table(ps, "excitation", ex, Disturbance)
     if sol.min_step_s >= sol.max_step_s:
         raise ParameterError(f"{ps}: solver.min_step_s = {sol.min_step_s:g}: must be < solver.max_step_s "
                              f"= {sol.max_step_s:g}")
@@ -200,14 +230,14 @@ def load_scenario(scenario: str | Path | None = None) -> Scenario:
         raise ParameterError(f"{ps}: model.frame = 'beams' needs an implicit solver.method "
                              f"(GeneralizedAlpha, TrapezoidalIndex2), got '{sol.method}'")
     return Scenario(name=name, path=ps, description=desc, params=params, params_overrides=overrides,
-                    manoeuvre=man, solver=sol, model=mod)
+                    manoeuvre=man, solver=sol, model=mod, excitation=excitation)
 
 
 def scenario_to_dict(sc: Scenario) -> dict:
     """Plain dict of the scenario (for summary.json)."""
     def d(obj):
-        return {f.name: getattr(obj, f.name) for f in fields(obj)}
+        return {f.name: getattr(obj, f.name) for f in fields(obj) if f.init}
 
     return {"name": sc.name, "path": sc.path, "description": sc.description,
             "params_overrides": sc.params_overrides, "manoeuvre": d(sc.manoeuvre),
-            "solver": d(sc.solver), "model": d(sc.model)}
+            "solver": d(sc.solver), "model": d(sc.model), "excitation": d(sc.excitation)}

@@ -131,6 +131,15 @@ class BrakeFrameModel(SteadyStateCache):
         return {"F_z_total": ev.F_z.sum(axis=-1).reshape(N, 4).sum(axis=1),
                 "v_slip": slip_speed(self._core_rows, ev).reshape(N, -1)}
 
+    def mode_name_of(self, vec) -> str:
+        """Name of the frame mode whose corner motion q = T β̂ the eigenvector resembles most
+        (mass-weighted MAC, ``model.derived.match_frame_mode``)."""
+        from mtb_mbs.model.derived import attracted_modes, match_frame_mode
+        modes = self.__dict__.get("_modes")
+        if modes is None:
+            modes = self.__dict__["_modes"] = attracted_modes(self.params)
+        return match_frame_mode(modes, mass_matrix(self.params.frame), self.T @ np.asarray(vec)[:4]).name
+
     def describe(self) -> dict:
         return {"model": self.name, "pivots_xi_eta_m": self.mode.pivots.tolist(),
                 "mode_hz": self.mode.f_hz, "mode_label": self.mode.label,

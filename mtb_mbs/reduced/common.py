@@ -301,6 +301,11 @@ class QuarterModel(SteadyStateCache):
         return {"F_z_total": ev.F_z.sum(axis=-1), "v_slip": slip_speed(self.core, ev),
                 "F_N": ev.F_N, "phi_e": ev.phi_e}
 
+    def mode_name_of(self, vec) -> str:
+        """The quarter models have the one yaw mode of the frame they are tuned to (the corner yaw)."""
+        from mtb_mbs.model.derived import CORNER_YAW
+        return CORNER_YAW
+
     def lever_arms(self):
         """(l_x, l_y) of every contact point from the pivot [m], (n_c, 2)."""
         cs = self.core.contacts

@@ -209,23 +209,15 @@ def summarize(res, rows: dict) -> dict:
     eps = float(res.model.core.eps_v_m_per_s)
     speed = np.linalg.norm(rows["v_rel"], axis=-1)
     stick = float(np.mean(speed < 2 * eps))
-    # vibration onset: the corner-yaw envelope grows past 10x its initial level (the initial
-    # disturbance); decay: after its maximum the envelope falls below half of it
-    onset_v = decay_v = None
-    grows = False
-    if len(t) > 10:
-        n0 = max(1, int(round(0.3 / max(dt, 1e-12))))
-        base = float(np.median(env_psi[: min(n0, len(env_psi))]))
-        thresh = max(10.0 * base, 1e-7)
-        above = np.nonzero(env_psi > thresh)[0]
-        if above.size:
-            grows = True
-            i_on = int(above[0])
-            onset_v = float(v[i_on])
-            i_pk = int(np.argmax(env_psi))
-            after = env_psi[i_pk:]
-            if i_pk > i_on and after.size and after.min() < 0.5 * env_psi[i_pk]:
-                decay_v = float(v[i_pk])
+    # vibration onset, maximum and decay of the corner-yaw envelope (report.vibration): growth
+    # without interruption from the onset to the maximum, d ln A/dt = Re λ(v(t)) in linear theory
+    from mtb_mbs.report.vibration import vibration_events
+
+    ve = vibration_events(t, env_psi)
+    grows = ve.grows
+    onset_v = float(v[ve.onset_index]) if grows else None
+    peak_v = float(v[ve.peak_index]) if grows else None
+    decay_v = peak_v if (grows and ve.decays) else None
     osc = env_psi > (0.5 * env_psi.max() if env_psi.max() > 0 else np.inf)
     i0 = int(osc.nonzero()[0][0]) if osc.any() else 0
     f_dom = dominant_frequency(t[i0:], psi[i0:, k_dom])
@@ -265,8 +257,14 @@ def summarize(res, rows: dict) -> dict:
         "max_corner_yaw_amplitude_rad": amp_psi,
         "stick_share": stick,
         "vibrations_grow": grows,
+        # where the corner-yaw envelope starts its uninterrupted growth, where it peaks, and
+        # (if it falls below half of the peak afterwards) where the decay starts
         "vibration_onset_velocity_kmh": None if onset_v is None else onset_v * 3.6,
+        "vibration_peak_velocity_kmh": None if peak_v is None else peak_v * 3.6,
         "vibration_decay_velocity_kmh": None if decay_v is None else decay_v * 3.6,
+        "vibration_growth_factor": ve.growth_factor,
+        "vibration_max_growth_rate_per_s": ve.max_growth_rate_per_s,
+        "corner_yaw_floor_amplitude_rad": ve.floor,
         "energy_input_J": float(rows["E_mech"][-1]),
         "attraction_total_mean_N": float(np.mean(rows["F_N"][sl].sum(axis=(1, 2)))),
         # quasi-steady states along the manoeuvre's velocity range (full Jacobian incl. fluxes)

@@ -1,0 +1,195 @@
+"""The full 28-state model as a system of the stability toolkit (MODEL §5, §7; issue 9).
+
+:class:`FullSystem` wraps :class:`~mtb_mbs.mbs.full_rhs.FullModel` (the Exudyn
+model's plain right-hand side and exact Jacobian) with the interface the toolkit
+and ``mtb-mbs stability`` use for the reduced models: ``rhs(t, x, v_v)``,
+``jacobian(x, v_v)``, ``steady_state(v_v, x_guess)``, ``power_terms(X, v_v)``,
+``observables``, ``describe`` and ``n_mech = 12`` (x = (q, q̇, φ)).
+
+Mode identification by shape: an eigenvector's mechanical part w (12,) is compared
+with the frame modes of the attracted frame (``model.derived.attracted_modes``) by
+the mass-weighted modal assurance criterion MAC_i = |w_iᵀ M w|² / (wᴴ M w) (w_i
+mass-normalized); the mode is named after the best match (:func:`mode_name`):
+"corner yaw" for the frame's second asymmetric mode (the ≈ 28 Hz mode of thesis
+§3.2), "symmetric yaw" (corners yawing left/right and front/rear in antiphase),
+"longitudinal" (x-dominated: the magnets on the transmission pads), "lateral"
+(y-dominated: the frame on the magnetic lateral springs), else the symmetry label.
+
+Energy input per period, split by mechanism (thesis Eq. 4–5), for states X (N, 28):
+the mechanical power of every non-conservative force on the frame,
+
+* "falling_friction": [F_R,x(v_r, F_N0) − F_R0,x] u̇_x — the velocity dependence of μ
+  at the quasi-steady normal force;
+* "lateral_friction": [F_R,y(v_r, F_N0) − F_R0,y] u̇_y;
+* "em_coupling": [F_R(v_r, F_N^veh) − F_R(v_r, F_N0)]·u̇ — the fluctuating normal force
+  of the flux and air-gap dynamics (F_N^veh: the normal force with the motional eddy
+  MMF at the vehicle speed, i.e. without its velocity dependence);
+* "motional_eddy": [F_R(v_r, F_N) − F_R(v_r, F_N^veh)]·u̇ — the normal force's
+  dependence on each element's sliding speed (zero unless magnet.motional_speed =
+  "sliding");
+* "self_centring": (F_y − F_y0) u̇_y — the lateral magnetic forces;
+* "structural_damping": −q̇ᵀ (b K_f) q̇;  "pads": −q̇ᵀ D_pad q̇.
+
+Their sum is the power of all non-conservative forces; the constant parts (F_R0,
+F_y0) do no work over a closed period. For the harmonic critical mode the period
+integral is ΔE_P = 2σ T E (σ = Re λ, E = ½ ω² ŵᴴ M ŵ), the first-order energy
+balance that ``mtb_mbs.stability.energy`` integrates.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from mtb_mbs.model import core as mc
+from mtb_mbs.model.derived import CORNER_YAW, ModeMatch, attracted_modes, match_frame_mode, mode_name
+from mtb_mbs.mbs.full_rhs import N_STATE, FullModel
+from mtb_mbs.stability.steady import VelocityError
+
+KMH = 1.0 / 3.6
+__all__ = ["FullSystem", "CORNER_YAW", "ModeMatch", "mode_name"]
+
+
+class FullSystem:
+    """The full model for the stability toolkit (module docstring)."""
+
+    name = "full"
+    n_mech = 12
+    flux_index = None          # active control of the full frame: issue 11
+    vectorized = False
+    state_names = tuple([f"{c}{k}" for k in range(1, 5) for c in ("x", "y", "psi")] +
+                        [f"{c}{k}_dot" for k in range(1, 5) for c in ("x", "y", "psi")] +
+                        [f"phi{k}_Wb" for k in range(1, 5)])
+
+    def __init__(self, params, *, lateral_friction: bool | None = None, structural_damping: bool = True,
+                 kinematics: str = "exact"):
+        self.params = params
+        self.model = FullModel(params, kinematics=kinematics, lateral_friction=lateral_friction,
+                               damping_b=None if structural_damping else 0.0)
+        self.core = self.model.core
+        self._core_vehicle = dataclasses.replace(self.core, motional_speed="vehicle")
+        mat = self.model.matrices
+        self.M = np.asarray(mat.M, dtype=float)
+        self.D_struct = float(mat.b_s) * np.asarray(mat.K_f, dtype=float) if structural_damping else np.zeros((12, 12))
+        self.D_pad = np.asarray(mat.D_pad, dtype=float)
+        self.u_B0_V = float(params.supply.u_B_V)
+        self.eps_v_m_per_s = float(self.core.eps_v_m_per_s)
+        self.modes = attracted_modes(params)
+        self.corner_yaw_index = int(self.modes.second_asymmetric())
+        w = 2 * np.pi * float(self.modes.freq_hz[self.corner_yaw_index])
+        phi0 = mc.steady_flux(self.core, np.zeros((4, 3)), 1.0, self.u_B0_V)
+        self.x_scale = np.concatenate([np.tile([1e-4, 1e-4, 1e-3], 4), np.tile([1e-4, 1e-4, 1e-3], 4) * w,
+                                       np.abs(phi0)])
+        self._x0_cache: dict = {}
+
+    # ------------------------------------------------------------ dynamics
+    def rhs(self, t, x, v_v, u_B=None):
+        return self.model.rhs(x, v_v, self.u_B0_V if u_B is None else u_B)
+
+    def jacobian(self, x0, v_v, u_B=None):
+        """A = ∂f/∂x (28, 28), exact."""
+        return self.model.state_jacobian(x0, v_v, self.u_B0_V if u_B is None else u_B)
+
+    def steady_state(self, v_v, x_guess=None):
+        v = float(v_v)
+        if not np.isfinite(v) or v <= 0.0:
+            raise VelocityError(f"v_v = {v_v!r} m/s: the quasi-steady state needs a finite vehicle "
+                                "velocity > 0 (allowed range (0, inf))")
+        return self.model.steady_state(v, self.u_B0_V, x_guess)
+
+    def steady_cached(self, v_v):
+        key = float(v_v)
+        if key not in self._x0_cache:
+            if len(self._x0_cache) > 256:
+                self._x0_cache.clear()
+            self._x0_cache[key] = self.steady_state(key)
+        return self._x0_cache[key]
+
+    # ------------------------------------------------------- mode identity
+    def match_mode(self, vec) -> ModeMatch:
+        """The frame mode an eigenvector (28,) resembles most (mass-weighted MAC of q)."""
+        return match_frame_mode(self.modes, self.M, np.asarray(vec)[:12])
+
+    def mode_name_of(self, vec) -> str:
+        return self.match_mode(vec).name
+
+    def mode_eigen(self, eig, index: int | None = None):
+        """A copy of an EigenResult whose ``crit`` is the oscillatory eigenvalue that best
+        matches frame mode ``index`` (default: the corner-yaw mode); None if no oscillatory
+        eigenvector matches it (MAC > 0.5)."""
+        index = self.corner_yaw_index if index is None else int(index)
+        best, best_mac = None, 0.5
+        for k in np.flatnonzero(eig.eigvals.imag > 1e-6):
+            m = self.match_mode(eig.eigvecs[:, k])
+            if m.index == index and m.mac > best_mac:
+                best, best_mac = int(k), m.mac
+        if best is None:
+            return None
+        return dataclasses.replace(eig, crit=best)
+
+    # -------------------------------------------------------------- energy
+    def _evaluate_rows(self, core, X, v_v):
+        """core.evaluate for states X (N, 28): arrays with rows (N·4, n_c)."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        N = X.shape[0]
+        q = X[:, :12].reshape(N * 4, 3)
+        qd = X[:, 12:24].reshape(N * 4, 3)
+        phi = X[:, 24:28].reshape(N * 4)
+        rows = dataclasses.replace(core, circuit="quarter")
+        return mc.evaluate(rows, q, qd, phi, v_v, self.u_B0_V)
+
+    def power_terms(self, X, v_v):
+        """Mechanical power split (module docstring) for states X (N, 28), summed over the corners."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        N = X.shape[0]
+        x0 = self.steady_cached(v_v)
+        ev = self._evaluate_rows(self.core, X, v_v)
+        ev_veh = self._evaluate_rows(self._core_vehicle, X, v_v)
+        ev0 = self._evaluate_rows(self.core, x0[None, :], v_v)
+        u = ev.u_dot
+        F_N0 = np.tile(ev0.F_N, (N, 1))
+        F_R0 = np.tile(ev0.F_R, (N, 1, 1))
+        F_y0 = np.tile(ev0.F_y, (N, 1))
+        F_v = mc.contact_friction(self.core, ev.v_r, F_N0)
+        F_veh = mc.contact_friction(self.core, ev.v_r, ev_veh.F_N)
+        per_row = {
+            "falling_friction": np.sum((F_v[..., 0] - F_R0[..., 0]) * u[..., 0], axis=-1),
+            "lateral_friction": np.sum((F_v[..., 1] - F_R0[..., 1]) * u[..., 1], axis=-1),
+            "em_coupling": np.sum(np.sum((F_veh - F_v) * u, axis=-1), axis=-1),
+            "motional_eddy": np.sum(np.sum((ev.F_R - F_veh) * u, axis=-1), axis=-1),
+            "self_centring": np.sum((ev.F_y - F_y0) * u[..., 1], axis=-1),
+        }
+        out = {k: v.reshape(N, 4).sum(axis=1) for k, v in per_row.items()}
+        qd = X[:, 12:24]
+        out["structural_damping"] = -np.einsum("ni,ij,nj->n", qd, self.D_struct, qd)
+        out["pads"] = -np.einsum("ni,ij,nj->n", qd, self.D_pad, qd)
+        return out
+
+    def mode_energy(self, xh, w: float) -> float:
+        """E = ½ ω² ŵᴴ M ŵ of a harmonic mode with complex position amplitudes xh[:12]."""
+        q = np.asarray(xh)[:12]
+        return float(0.5 * w * w * np.real(np.conj(q) @ self.M @ q))
+
+    def observables(self, X, v_v):
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        N = X.shape[0]
+        ev = self._evaluate_rows(self.core, X, v_v)
+        slip = np.linalg.norm(ev.v_r, axis=-1) if self.core.lateral_friction else np.abs(ev.v_r[..., 0])
+        return {"F_z_total": ev.F_z.sum(axis=-1).reshape(N, 4).sum(axis=1),
+                "v_slip": slip.reshape(N, -1)}
+
+    def describe(self) -> dict:
+        m = self.modes
+        i = self.corner_yaw_index
+        from geometry.modal import mode_pivots
+        return {"model": self.name, "states": N_STATE, "kinematics": self.core.kinematics,
+                "corner_yaw_mode_hz": float(m.freq_hz[i]), "corner_yaw_mode_label": m.labels[i],
+                "corner_yaw_pivots_xi_eta_m": mode_pivots(m, i).tolist(),
+                "frame_modes_hz": [float(f) for f in m.freq_hz],
+                "frame_mode_names": [mode_name(m, j) for j in range(len(m.freq_hz))],
+                "lateral_friction": self.core.lateral_friction,
+                "structural_damping": bool(np.any(self.D_struct)),
+                "friction": self.params.friction.characteristic,
+                "endpiece_friction": self.params.friction.endpiece_characteristic or None,
+                "intermediate_clearance": bool(self.params.elements.intermediate_clearance),
+                "motional_speed": self.params.magnet.motional_speed}
