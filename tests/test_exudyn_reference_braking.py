@@ -1,34 +1,107 @@
-"""The reference braking manoeuvre (thesis Fig. 3a) with the full Exudyn model (slow)."""
+"""The braking manoeuvres of thesis Fig. 3a with the full Exudyn model (slow).
+
+* reference_braking (dry rail): stable, and its summary says so;
+* critical_braking (the reference brake on a contaminated rail, lateral friction on, 1 % damping):
+  vibrations grow at 28 +- 2 Hz in the corner yaw from the small disturbance of its [excitation]
+  table, with the onset at the linearization's upper Hopf point and, as in the measurements, a
+  maximum and a decay again below the lower Hopf point; while they grow the envelope grows at the
+  rate Re λ of the corner-yaw mode (d ln A/dt = σ(v(t)), slowly braked);
+* reduced_assumptions_braking (no lateral friction, 0.2 % damping, the literature's reduced models):
+  growth if and only if the linearization is unstable somewhere, at one of its unstable frequencies.
+"""
+import dataclasses
+
 import numpy as np
 import pytest
 
 from mtb_mbs.mbs.assembly import Drive, build_model
+from mtb_mbs.mbs.full_system import CORNER_YAW, FullSystem
 from mtb_mbs.mbs.linearize import linearize
-from mtb_mbs.report.results import summarize
-from mtb_mbs.model.scenario import load_scenario
 from mtb_mbs.mbs.simulate import run
+from mtb_mbs.model.scenario import load_scenario
+from mtb_mbs.report.results import envelope, summarize
+from mtb_mbs.report.vibration import growth_rate
+from mtb_mbs.stability import find_hopf_points, velocity_sweep
+from mtb_mbs.stability.eigen import eigen_of_jacobian
 
-
-SCENARIOS = ("reference_braking", "critical_braking")
+KMH = 1.0 / 3.6
 _RUNS = {}
 
 
-def _braking(name):
-    if name not in _RUNS:
+def _braking(name, seed=None):
+    key = (name, seed)
+    if key not in _RUNS:
         sc = load_scenario(name)
+        if seed is not None:
+            sc = dataclasses.replace(sc, excitation=dataclasses.replace(sc.excitation, seed=seed))
         res = run(sc, progress=False)
-        _RUNS[name] = (sc, res, summarize(res, res.rows))
-    return _RUNS[name]
+        _RUNS[key] = (sc, res, summarize(res, res.rows))
+    return _RUNS[key]
 
 
-@pytest.fixture(scope="module", params=SCENARIOS)
-def scenario_name(request):
-    return request.param
+def _hopf(sc):
+    s = FullSystem(sc.params)
+    v = np.linspace(sc.manoeuvre.v0_m_s, 1.0 * KMH, 60)
+    return s, find_hopf_points(s, velocity_sweep(s, v))
 
 
-@pytest.fixture(scope="module")
-def braking():
-    return _braking("reference_braking")
+@pytest.mark.slow
+def test_reference_braking_is_stable_and_says_so():
+    sc, res, s = _braking("reference_braking")
+    assert sc.params.friction.characteristic == "dry" and sc.params.friction.lateral
+    assert not s["vibrations_grow"]
+    assert s["hopf_points"] == [] and s["linearly_unstable_velocities_kmh"] == []
+    assert s["stability_verdict"].startswith("stable:")
+    # the brake force rises as the velocity falls (falling friction characteristic, thesis §3.1)
+    r = res.rows
+    Fb, v = r["F_brake"], r["v_v"]
+    assert np.mean(Fb[(v > 0.8 * sc.manoeuvre.v0_m_s)]) < np.mean(Fb[(v < 10 / 3.6) & (v > 2 / 3.6)])
+    # after the current shutdown the attraction vanishes and the brake force decays
+    t_off = sc.manoeuvre.current_shutdown_s
+    assert Fb[-1] < 0.2 * Fb[np.searchsorted(r["t"], t_off) - 1]
+    assert s["energy_input_J"] == pytest.approx(r["E_mech"][-1])
+
+
+@pytest.mark.slow
+def test_critical_braking_vibrations_grow_at_the_corner_yaw_mode_and_decay_again():
+    """Thesis Fig. 3a, severe case. The disturbance is random (seeded multisine): the onset of a single
+    run scatters around the Hopf point by the forced response near σ = 0; three seeds: the mean onset
+    within 1 km/h of the upper Hopf point, each within 2 km/h."""
+    sc0 = load_scenario("critical_braking")
+    fs, hopf = _hopf(sc0)
+    assert [h.kind for h in hopf] == ["loss", "regain"]
+    v_up, v_low = hopf[0].v_kmh, hopf[1].v_kmh
+    onsets = []
+    for seed in (1, 2, 3):
+        sc, res, s = _braking("critical_braking", seed if seed != sc0.excitation.seed else None)
+        assert s["vibrations_grow"], s["stability_verdict"]
+        assert s["dominant_frequency_hz"] == pytest.approx(28.0, abs=2.0)
+        assert [h["mode"] for h in s["hopf_points"]] == [CORNER_YAW, CORNER_YAW]
+        onsets.append(s["vibration_onset_velocity_kmh"])
+        assert abs(s["vibration_onset_velocity_kmh"] - v_up) < 2.0, (seed, s["vibration_onset_velocity_kmh"], v_up)
+        # maximum inside the unstable window (saturation on the limit cycle may end growth early),
+        # then decay below the lower Hopf point: at 2 km/h below it less than half of the maximum
+        assert v_low - 1.0 < s["vibration_peak_velocity_kmh"] < v_up
+        assert s["vibration_decay_velocity_kmh"] is not None
+        r = res.rows
+        t, v = r["t"], r["v_v"] / KMH
+        sel = (t < sc.manoeuvre.current_shutdown_s) & (v > 1.0)
+        env = np.max(np.stack([envelope(t[sel], r["q"][sel, k, 2], 0.2)[1] for k in range(4)]), axis=0)
+        i_low = np.argmin(np.abs(v[sel] - (v_low - 2.0)))
+        assert env[i_low] < 0.5 * env.max()
+        assert env.max() > 30 * s["corner_yaw_floor_amplitude_rad"]
+        # growth rate of the envelope = Re λ of the corner-yaw mode while the amplitude is well above
+        # the forced level and well below the limit cycle (linear growth phase)
+        rate = growth_rate(t[sel], env, 0.5)
+        clean = (env > 10 * s["corner_yaw_floor_amplitude_rad"]) & (env < 0.2 * env.max())
+        clean &= np.arange(len(env)) < np.argmax(env)
+        assert clean.sum() > 500
+        for i in np.flatnonzero(clean)[::250]:
+            vv = v[sel][i] * KMH
+            x0 = fs.steady_state(vv)
+            e = fs.mode_eigen(eigen_of_jacobian(fs.jacobian(x0, vv), vv, x0))
+            assert rate[i] == pytest.approx(e.eigvals[e.crit].real, rel=0.2, abs=0.15), (seed, v[sel][i])
+    assert abs(np.mean(onsets) - v_up) < 1.0, (onsets, v_up)
 
 
 def _sweep(name):
@@ -45,35 +118,16 @@ def _sweep(name):
 
 
 @pytest.mark.slow
-def test_summary_agrees_with_linearization(scenario_name):
+def test_reduced_assumptions_braking_agrees_with_linearization():
     """Growing vibrations in the simulated manoeuvre if and only if the quasi-steady states along it
-    are unstable somewhere (the manoeuvre is slow: −1.5 m/s²); when they grow, the dominant
-    brake-force frequency is the critical eigenfrequency (±2 Hz) and the onset lies in the unstable range."""
-    sc, res, s = _braking(scenario_name)
-    sweep = _sweep(scenario_name)
+    are unstable somewhere; when they grow, the dominant corner-yaw frequency is one of the unstable
+    eigenfrequencies (± 2 Hz) and the onset lies in the unstable range."""
+    sc, res, s = _braking("reduced_assumptions_braking")
+    assert not sc.params.friction.lateral and sc.params.damping.modal_damping_ratio == 0.002
+    sweep = _sweep("reduced_assumptions_braking")
     unstable = [v for v, lam, f, u, fs in sweep if u]
-    assert s["vibrations_grow"] == bool(unstable), (s, sweep)
+    assert s["vibrations_grow"] == bool(unstable), (s["stability_verdict"], sweep)
     if unstable:
-        # the vibration's frequency is one of the unstable eigenfrequencies
         f_unstable = [f for v, lam, f, u, fs in sweep for f in fs]
         assert min(abs(s["dominant_frequency_hz"] - f) for f in f_unstable) < 2.0
         assert min(unstable) - 5 <= s["vibration_onset_velocity_kmh"] <= max(unstable) + 10
-    # the brake force rises as the velocity falls (falling friction characteristic, thesis §3.1)
-    r = res.rows
-    Fb, v = r["F_brake"], r["v_v"]
-    assert np.mean(Fb[(v > 0.8 * sc.manoeuvre.v0_m_s)]) < np.mean(Fb[(v < 10 / 3.6) & (v > 2 / 3.6)])
-    # after the current shutdown the attraction vanishes and the brake force decays
-    t_off = sc.manoeuvre.current_shutdown_s
-    assert Fb[-1] < 0.2 * Fb[np.searchsorted(r["t"], t_off) - 1]
-    assert s["energy_input_J"] == pytest.approx(r["E_mech"][-1])
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="reference parameter set: quasi-steady states stable over 100-0 km/h "
-                                        "(lateral friction at the distributed elements damps the yaw mode), "
-                                        "see docs/model.md section 6; critical_braking shows the growth")
-def test_thesis_fig3a_growing_28hz_vibrations(braking):
-    """Thesis §3.1/§3.2: vibrations grow below some velocity, the brake force oscillates at ≈ 28 Hz."""
-    sc, res, s = braking
-    assert s["vibrations_grow"]
-    assert s["dominant_frequency_hz"] == pytest.approx(28.0, abs=2.0)

@@ -52,6 +52,7 @@ def cmd_run(args) -> int:
     print(f"{sc.name}: {summary['duration_s']:.3g} s simulated in {res.wall_solve_s:.3g} s "
           f"(real-time factor {summary['real_time_factor']:.3g}); dominant vibration frequency "
           f"{f:.3g} Hz (pad force {summary['brake_force_dominant_frequency_hz']:.3g} Hz); vibrations grow: {summary['vibrations_grow']}; results in {out}")
+    print(f"{sc.name}: {summary['stability_verdict']}")
     return 0
 
 

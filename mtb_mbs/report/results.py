@@ -235,6 +235,7 @@ def summarize(res, rows: dict) -> dict:
                                   "critical_frequency_hz": lin.critical_frequency_hz})
         except RuntimeError:
             lin_table = []
+    hopf, verdict = _stability_verdict(res, v, grows, onset_v, peak_v, decay_v, amp_psi, f_dom)
     s = {
         "scenario": scenario_to_dict(sc),
         "params_hash": params_hash(sc.params),
@@ -270,8 +271,53 @@ def summarize(res, rows: dict) -> dict:
         # quasi-steady states along the manoeuvre's velocity range (full Jacobian incl. fluxes)
         "linear_stability": lin_table,
         "linearly_unstable_velocities_kmh": [row["v_kmh"] for row in lin_table if row["max_real_part_per_s"] > 0],
+        # Hopf points of the quasi-steady states over the manoeuvre's velocities (full model, modes by shape)
+        "hopf_points": hopf,
+        "stability_verdict": verdict,
     }
     return s
+
+
+def _stability_verdict(res, v, grows, onset_v, peak_v, decay_v, amp_psi, f_dom):
+    """Hopf points over the manoeuvre's velocity range (the full model's equations,
+    ``mbs.full_system.FullSystem``) and a one-line verdict for the summary."""
+    model = res.model
+    if not (getattr(model, "_contiguous", False) and model.drive.u_on_V > 0 and len(v)):
+        return [], "no linear stability analysis (frame variant or supply off)"
+    from mtb_mbs.mbs.full_system import FullSystem
+    from mtb_mbs.stability import find_hopf_points, velocity_sweep
+
+    v_lo, v_hi = max(float(np.min(v)), 1.0 / 3.6), max(float(np.max(v)), 1.0 / 3.6)
+    try:
+        fs = FullSystem(res.scenario.params, kinematics=model.core.kinematics,
+                        lateral_friction=model.core.lateral_friction)
+        vs = np.linspace(v_hi, v_lo, 40) if v_hi > v_lo * (1 + 1e-9) else np.array([v_hi])
+        sweep = velocity_sweep(fs, vs)
+        pts = find_hopf_points(fs, sweep) if len(vs) > 1 else []
+    except (RuntimeError, ValueError) as exc:
+        return [], f"no linear stability analysis ({exc})"
+    hopf = []
+    for h in pts:
+        from mtb_mbs.stability.eigen import eigen_of_jacobian
+        x0 = fs.steady_state(h.v_v)
+        e = eigen_of_jacobian(fs.jacobian(x0, h.v_v), h.v_v, x0)
+        hopf.append({"v_kmh": h.v_kmh, "freq_hz": h.freq_hz, "kind": h.kind,
+                     "mode": fs.mode_name_of(e.eigvecs[:, e.crit]) if e.crit is not None else None})
+    rng = f"{v_hi * 3.6:.3g} -> {v_lo * 3.6:.3g} km/h"
+    if not np.any(sweep.max_real > 0):
+        text = (f"stable: the quasi-steady states are linearly stable over {rng} "
+                f"(max Re λ = {float(np.max(sweep.max_real)):.3g} 1/s)")
+    else:
+        win = "; ".join(f"{h['kind']} of stability at {h['v_kmh']:.2f} km/h ({h['mode']}, {h['freq_hz']:.1f} Hz)"
+                        for h in hopf) or "unstable over the whole range"
+        text = f"unstable: {win}"
+    if grows:
+        text += (f"; vibrations grow from {onset_v * 3.6:.1f} km/h to {amp_psi * 1e3:.3g} mrad corner yaw at "
+                 f"{peak_v * 3.6:.1f} km/h ({f_dom:.1f} Hz)")
+        text += f" and decay below it" if decay_v is not None else ""
+    else:
+        text += "; no growing vibration"
+    return hopf, text
 
 
 # ---------------------------------------------------------------- plots
