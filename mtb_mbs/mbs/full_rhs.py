@@ -191,12 +191,6 @@ class FullModel:
         """A = ∂ẋ/∂x (28, 28)."""
         return self.jacobian(x, v_v, u_B)[:, :N_STATE]
 
-    def system(self, u_B: float | None = None) -> "FullSystem":
-        """This model at a constant supply voltage (default the parameter set's) in the
-        stability toolkit's system protocol (``mtb_mbs.stability``: velocity_sweep,
-        find_hopf_points, energy, ... with the exact Jacobian)."""
-        return FullSystem(self, float(self.params.supply.u_B_V) if u_B is None else float(u_B))
-
     # -------------------------------------------------------------- steady state
     def steady_state(self, v_v: float, u_B: float, x_guess=None, *, tol: float = 1e-13,
                      max_iter: int = 50) -> np.ndarray:
@@ -234,31 +228,3 @@ class FullModel:
         res = np.abs(self.rhs(x, v_v, u_B)[np.r_[12:24, 24:28]] * np.concatenate([self.mass_diag, np.ones(4)]))
         raise SteadyStateError(f"quasi-steady state at v_v = {v_v:g} m/s, u_B = {u_B:g} V not found "
                                f"(Newton, residual {np.max(res) if np.all(np.isfinite(res)) else float('nan'):.3g})")
-
-
-class FullSystem:
-    """A :class:`FullModel` at constant u_B in the toolkit's protocol: ``rhs(t, x, v_v)``,
-    ``jacobian(x, v_v)`` (exact), ``steady_state(v_v, x_guess)`` (Newton), ``x_scale``."""
-
-    name = "full"
-    vectorized = False
-    n_states = N_STATE
-    state_names = tuple([f"q[{k}].{c}" for k in "1234" for c in ("x", "y", "psi")]
-                        + [f"qd[{k}].{c}" for k in "1234" for c in ("x", "y", "psi")]
-                        + [f"phi[{k}]" for k in "1234"])
-
-    def __init__(self, model: FullModel, u_B: float):
-        self.model = model
-        self.u_B_V = float(u_B)
-        phi = mc.steady_flux(model.core, np.zeros((4, 3)), 0.0, self.u_B_V)
-        self.x_scale = np.concatenate([np.full(12, 1e-4), np.full(12, 1e-2),
-                                       np.full(4, max(float(np.abs(phi).max()), 1e-6))])
-
-    def rhs(self, t, x, v_v):
-        return self.model.rhs(x, v_v, self.u_B_V)
-
-    def jacobian(self, x, v_v):
-        return self.model.state_jacobian(x, v_v, self.u_B_V)
-
-    def steady_state(self, v_v, x_guess=None):
-        return self.model.steady_state(v_v, self.u_B_V, x_guess)

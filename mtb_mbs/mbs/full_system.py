@@ -62,17 +62,21 @@ class FullSystem:
                         [f"phi{k}_Wb" for k in range(1, 5)])
 
     def __init__(self, params, *, lateral_friction: bool | None = None, structural_damping: bool = True,
-                 kinematics: str = "exact"):
+                 kinematics: str = "exact", model: FullModel | None = None, u_B: float | None = None):
         self.params = params
-        self.model = FullModel(params, kinematics=kinematics, lateral_friction=lateral_friction,
-                               damping_b=None if structural_damping else 0.0)
+        if model is None:
+            model = FullModel(params, kinematics=kinematics, lateral_friction=lateral_friction,
+                              damping_b=None if structural_damping else 0.0)
+        else:
+            structural_damping = bool(np.any(model.matrices.b_s))
+        self.model = model
         self.core = self.model.core
         self._core_vehicle = dataclasses.replace(self.core, motional_speed="vehicle")
         mat = self.model.matrices
         self.M = np.asarray(mat.M, dtype=float)
         self.D_struct = float(mat.b_s) * np.asarray(mat.K_f, dtype=float) if structural_damping else np.zeros((12, 12))
         self.D_pad = np.asarray(mat.D_pad, dtype=float)
-        self.u_B0_V = float(params.supply.u_B_V)
+        self.u_B0_V = float(params.supply.u_B_V if u_B is None else u_B)
         self.eps_v_m_per_s = float(self.core.eps_v_m_per_s)
         self.modes = attracted_modes(params)
         self.corner_yaw_index = int(self.modes.second_asymmetric())
@@ -81,6 +85,12 @@ class FullSystem:
         self.x_scale = np.concatenate([np.tile([1e-4, 1e-4, 1e-3], 4), np.tile([1e-4, 1e-4, 1e-3], 4) * w,
                                        np.abs(phi0)])
         self._x0_cache: dict = {}
+
+    @classmethod
+    def from_model(cls, model: FullModel, u_B: float | None = None) -> "FullSystem":
+        """The toolkit system of an existing :class:`FullModel` (its core and matrices), at the supply
+        voltage u_B (default: the parameter set's)."""
+        return cls(model.params, model=model, u_B=u_B)
 
     # ------------------------------------------------------------ dynamics
     def rhs(self, t, x, v_v, u_B=None):
