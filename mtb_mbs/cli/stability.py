@@ -211,8 +211,19 @@ def plot(result: dict, out_dir: Path) -> list[Path]:
     ax.axhline(0, color="k", lw=0.8)
     for h in result["hopf"]:
         ax.axvline(h["v_kmh"], color="r", lw=0.8, ls=":")
+    ax.set_xscale("log")
+    # the lateral friction grows as 1/v: scale the axis to the terms above 2 km/h, where the
+    # balance decides (the Hopf points), not to the heavily damped standstill
+    vals = np.array([nanify(x) for x in result["energy"].values()])
+    sel = v >= 2.0
+    if sel.any() and np.isfinite(vals[:, sel]).any():
+        lo, hi = np.nanmin(vals[:, sel]), np.nanmax(vals[:, sel])
+        pad = 0.1 * max(hi - lo, 1e-12)
+        ax.set_ylim(lo - pad, hi + pad)
     ax.set_xlabel("v_v [km/h]")
     ax.set_ylabel(f"ΔE_P per period [J] (amplitude {result['energy_amplitude_rad'] * 1e3:g} mrad)")
+    ax.set_title(f"{result['model']} model, friction {result['description'].get('friction')}: energy input per "
+                 f"period of the {result.get('energy_mode', 'critical pair')} mode by mechanism", fontsize=9)
     ax.legend(fontsize=8)
     p2 = out_dir / f"energy_{name}.png"
     fig.tight_layout(); fig.savefig(p2, dpi=110); plt.close(fig)
@@ -264,7 +275,8 @@ def cmd_stability(args) -> int:
         print(f"{vv:8.2f} {res['max_real'][i]:11.4f} {res['freq_hz'][i]:8.3f} "
               f"{'nan' if cr is None else format(cr, '.4f'):>11} {'nan' if cf is None else format(cf, '.3f'):>8}  {es}")
     if res["hopf"]:
-        print("# Hopf points: " + "; ".join(f"{h['v_kmh']:.2f} km/h, {h['freq_hz']:.2f} Hz ({h['kind']})"
+        print("# Hopf points: " + "; ".join(f"{h['v_kmh']:.2f} km/h, {h['freq_hz']:.2f} Hz ({h['kind']}"
+                                            + (f", {h['mode']})" if h.get("mode") else ")")
                                             for h in res["hopf"]))
     else:
         print("# Hopf points: none in the range"
