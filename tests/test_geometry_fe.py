@@ -167,10 +167,14 @@ def test_condensed_stiffness_closed_form_entries():
 
 def test_condensation_matches_full_model_with_stiff_arms():
     """Independent check of rigid links + condensation: a full FE model in which the magnets are
-    stiff beam arms from the reference point to the attachments gives the same δ (thesis Eq. 2)."""
+    stiff beam arms from the reference point to the attachments gives the same δ (thesis Eq. 2).
+    The arms' own compliance is the model error of the comparison: an arm of length a bends by ∝ a³/(EI_arm)
+    against the beams' L³/(EI_beam); with the reference's 0.33 m arms and SHS 90 beams, EI_arm/EI_beam ≈ 6e7
+    keeps it below the 1e-4 tolerance (the largest entry error falls ∝ 1/I_arm: 2e-4 at 1 m⁴, 2e-5 at 10 m⁴,
+    then the round-off floor ≈ 1e-5)."""
     f = FrameLayout()
     P = corner_nominal_positions(f)
-    stiff = BeamSection(A_m2=1.0, I_m4=1.0)
+    stiff = BeamSection(A_m2=100.0, I_m4=100.0)
     nodes, els = [tuple(p) for p in P], []
     for ka, kb, att, sec in [(0, 1, track_rod_attachments(f), f.track_rod), (3, 2, track_rod_attachments(f), f.track_rod),
                              (0, 3, conn_beam_attachments(f), f.conn_beam), (1, 2, conn_beam_attachments(f), f.conn_beam)]:

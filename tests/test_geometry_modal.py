@@ -80,13 +80,24 @@ def test_free_frame_rigid_modes_and_labels():
     assert "rigid-body" in fm.description[0]
 
 
-def test_translation_modes_analytic():
-    """Rigid translations are exact eigenvectors: y on the magnetic springs (Σ k_e ξ_e = 0), and x on
-    the two pads when the pads lie on the corners' x axes (conn_beam_attach_eta_m = 0, no pad moment)."""
+def _body_lateral_springs(frame, clearance):
+    """Per-element magnetic lateral springs acting on the magnet body in the calibration load case:
+    1.6 MN/m per magnet shared ∝ element length; elements held with clearance (Paper E) transmit none."""
+    ea = element_layout_arrays(frame, ElementLayout(intermediate_clearance=clearance))
+    k_e = 1.6e6 * ea.length_m / ea.length_m.sum()
+    return ea, np.where(ea.clearance, 0.0, k_e)
+
+
+@pytest.mark.parametrize("clearance", [True, False], ids=["clearance", "rigid-elements"])
+def test_translation_modes_analytic(clearance):
+    """Rigid translations are exact eigenvectors: y on the magnetic springs of the elements fixed to the
+    body (Σ k_e ξ_e = 0 by symmetry; with clearance only the endpieces, Σ k_e = 1.6 MN/m x 0.30/0.96), and
+    x on the two pads when the pads lie on the corners' x axes (conn_beam_attach_eta_m = 0, no pad moment)."""
     f = dataclasses.replace(F0, conn_beam_attach_eta_m=0.0)
-    fm = frame_modes(f, KX)
+    _, k_e = _body_lateral_springs(f, clearance)
+    fm = frame_modes(f, calibration_extra_stiffness(f, ElementLayout(intermediate_clearance=clearance)))
     m = f.magnet_mass_kg
-    f_y = np.sqrt(1.6e6 / m) / (2 * np.pi)
+    f_y = np.sqrt(k_e.sum() / m) / (2 * np.pi)
     f_x = np.sqrt(2 * f.pad_stiffness_N_per_m / (4 * m)) / (2 * np.pi)
     for f_ref, d in ((f_y, 1), (f_x, 0)):
         i = int(np.argmin(np.abs(fm.freq_hz - f_ref)))
@@ -95,17 +106,19 @@ def test_translation_modes_analytic():
         assert np.allclose(w[:, d], w[0, d]) and np.allclose(np.delete(w, d, axis=1), 0, atol=1e-9)
 
 
-def test_rigid_frame_rotation_limit():
+@pytest.mark.parametrize("clearance", [True, False], ids=["clearance", "rigid-elements"])
+def test_rigid_frame_rotation_limit(clearance):
     """Beams 1e4 x stiffer: the lowest A-A mode tends to the rigid rotation on pads and magnets,
-    ω² = (2 k_pad (g/2 − e)² + 4 (k_y X² + Σ k_e ξ_e²)) / (4 (I + m (X² + Y²)))."""
+    ω² = (2 k_pad (g/2 − e)² + 4 (k_y X² + Σ k_e ξ_e²)) / (4 (I + m (X² + Y²))), k_e the lateral springs
+    of the elements fixed to the magnet body, k_y = Σ k_e."""
     stiff = lambda s: dataclasses.replace(s, I_m4=s.I_m4 * 1e4, A_m2=s.A_m2 * 1e4)
     f = dataclasses.replace(F0, track_rod=stiff(F0.track_rod), conn_beam=stiff(F0.conn_beam))
-    fm = frame_modes(f, KX)
+    fm = frame_modes(f, calibration_extra_stiffness(f, ElementLayout(intermediate_clearance=clearance)))
     i = fm.labels.index("A-A")
-    ea = element_layout_arrays(f, ElementLayout())
-    k_e = 1.6e6 * ea.length_m / ea.length_m.sum()
+    ea, k_e = _body_lateral_springs(f, clearance)
     X, Y = f.magnet_pitch_m / 2, f.gauge_m / 2
-    k_rot = 2 * f.pad_stiffness_N_per_m * (Y - f.conn_beam_attach_eta_m) ** 2 + 4 * (1.6e6 * X**2 + np.sum(k_e * ea.xi_m**2))
+    k_rot = (2 * f.pad_stiffness_N_per_m * (Y - f.conn_beam_attach_eta_m) ** 2
+             + 4 * (k_e.sum() * X**2 + np.sum(k_e * ea.xi_m**2)))
     J = 4 * (f.magnet_yaw_inertia_kgm2 + f.magnet_mass_kg * (X**2 + Y**2))
     assert fm.freq_hz[i] == pytest.approx(np.sqrt(k_rot / J) / (2 * np.pi), rel=1e-3)
 
