@@ -1,7 +1,10 @@
 """Jitted model.core kernels against a straightforward numpy evaluation of the
 MODEL.md formulas (§1 exact rigid-body kinematics, §3 air gap / magnetic
 equivalent circuit / virtual-work forces / 6×6 supply circuit, §4 friction) at
-random states, and the consistency of evaluate, evaluate_rates and its flat
+random states, with and without the intermediate elements' lateral clearance
+(docs/model.md: an element with clearance stays aligned on the rail head, Δy = 0
+and no lateral velocity relative to the rail, while its normal and longitudinal
+friction forces act on the magnet at its body point), and the consistency of evaluate, evaluate_rates and its flat
 fast path (also for a law without a kernel, TabulatedLaw)."""
 from __future__ import annotations
 
@@ -19,8 +22,13 @@ from mtb_mbs.model.params import load_params
 LAW = StribeckLaw(mu_s=0.21, mu_k=0.08, v_s_m_s=3.0, exponent=2.0)
 
 
-def _core(**kw):
-    core = mc.core_from_params(load_params(overrides={"elements.n_e": 5}), **kw)
+CLEARANCE = [True, False]
+
+
+def _core(clearance=True, **kw):
+    p = load_params(overrides={"elements.n_e": 5, "elements.intermediate_clearance": clearance})
+    core = mc.core_from_params(p, **kw)
+    assert core.contacts.clearance.tolist() == [False] + [clearance] * 3 + [False]
     return dataclasses.replace(core, law=LAW)
 
 
@@ -28,6 +36,7 @@ def _reference(core, q, qd, phi, v_v, u_B):
     """Q (4,3) and φ̇ (4,) straight from the MODEL.md equations (full circuit, exact kinematics)."""
     cs, ag, mg, sp = core.contacts, core.air_gap, core.magnet, core.supply
     xi, eta, A = cs.xi_m, cs.eta_m, cs.area_m2
+    body = ~cs.clearance  # elements fixed to the body follow it; the others stay on the rail head
 
     def gap(dy):  # MODEL §3
         return ag.s0_m + ag.s_h_m * (np.sqrt(1.0 + (dy / ag.y_h_m) ** 2) - 1.0)
@@ -38,8 +47,8 @@ def _reference(core, q, qd, phi, v_v, u_B):
         x, y, psi = q[k]
         xd, yd, psid = qd[k]
         rho = np.stack([np.cos(psi) * xi - np.sin(psi) * eta, np.sin(psi) * xi + np.cos(psi) * eta])
-        dy = y + rho[1]
-        udot = np.stack([xd - psid * rho[1], yd + psid * rho[0]])
+        dy = np.where(body, y + rho[1], 0.0)
+        udot = np.stack([xd - psid * rho[1], np.where(body, yd + psid * rho[0], 0.0)])
         R = cs.R_fe_per_H + gap(dy) / (MU0 * A)
         Rv = mg.Rv_inf_per_H * v_v / (v_v + mg.v_e_m_per_s)
         P = np.sum(1.0 / R)
@@ -73,9 +82,10 @@ def _reference(core, q, qd, phi, v_v, u_B):
     return Q, np.linalg.solve(Amat, b)[:4]
 
 
+@pytest.mark.parametrize("clearance", CLEARANCE, ids=["clearance", "rigid-elements"])
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_kernels_match_model_equations(seed):
-    core = _core()
+def test_kernels_match_model_equations(seed, clearance):
+    core = _core(clearance)
     rng = np.random.default_rng(seed)
     q = rng.normal(0.0, [2e-3, 4e-3, 0.02], (4, 3))
     qd = rng.normal(0.0, [0.05, 0.05, 0.5], (4, 3))
@@ -92,19 +102,25 @@ def test_kernels_match_model_equations(seed):
     Qf, phidotf = mc.evaluate_rates(core, q.reshape(12), qd.reshape(12), phi, v_v, u_B, flat=True)
     np.testing.assert_array_equal(Qf, ev.Q.reshape(12))
     np.testing.assert_array_equal(phidotf, ev.phidot)
+    if clearance:  # the aligned elements carry no lateral force: Q_y from the endpieces only
+        F_y_ends = ev.F_point[:, [0, -1], 1].sum(axis=1)
+        np.testing.assert_allclose(ev.Q[:, 1], F_y_ends, rtol=1e-13)
+        assert not ev.F_point[:, 1:-1, 1].any() and not ev.v_r[:, 1:-1, 1].any()
 
 
-def test_quarter_rows_linear_kinematics():
+@pytest.mark.parametrize("clearance", CLEARANCE, ids=["clearance", "rigid-elements"])
+def test_quarter_rows_linear_kinematics(clearance):
     """Quarter circuit, one row per state: u_B/2 − R_el i = N φ̇, N i = G φ̇ + R_eff φ (MODEL §3),
-    linear kinematics u_y = y + ξψ (MODEL §1)."""
-    core = _core(kinematics="linear", circuit="quarter")
+    linear kinematics u_y = y + ξψ (MODEL §1) for the body-fixed elements, Δy = 0 for the aligned ones."""
+    core = _core(clearance, kinematics="linear", circuit="quarter")
     rng = np.random.default_rng(5)
     m = 6
     q = rng.normal(0.0, [1e-3, 3e-3, 0.01], (m, 3))
     qd = rng.normal(0.0, 0.05, (m, 3))
     phi = rng.uniform(2e-3, 6e-3, m)
     ev = mc.evaluate(core, q, qd, phi, 10.0, 110.0)
-    np.testing.assert_allclose(ev.dy, q[:, 1:2] + core.contacts.eta_m + core.contacts.xi_m * q[:, 2:3], rtol=1e-14)
+    dy_body = q[:, 1:2] + core.contacts.eta_m + core.contacts.xi_m * q[:, 2:3]
+    np.testing.assert_allclose(ev.dy, np.where(core.contacts.clearance, 0.0, dy_body), rtol=1e-14)
     R14, R23 = core.supply.branch_resistances
     R_el = 0.25 * (R14 + R23) + core.supply.R_w_ohm
     N, G = core.magnet.turns, core.magnet.G_S
