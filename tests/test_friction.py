@@ -104,7 +104,8 @@ def test_derivative_central_difference(name):
 
 # ----------------------------------------------------------------------------- named characteristics
 def test_named_characteristics():
-    assert set(CHARACTERISTICS) == {"dry", "rational-dry", "rational-wet", "high", "steep1", "steep2"}
+    assert set(CHARACTERISTICS) == {"dry", "rational-dry", "rational-wet", "high", "steep1", "steep2",
+                                    "contaminated", "weld"}
     dry = characteristic("dry")
     assert dry.mu_static == pytest.approx(0.20)
     assert dry.dmu_dv(0.0) == 0.0  # static plateau (MODEL §4)
@@ -116,6 +117,41 @@ def test_named_characteristics():
     assert rw.mu(5.56 * KMH) == pytest.approx(0.095 * (5.56 + 13.89) / (2 * 5.56))
     for law in (rd, rw):
         assert np.all(law.dmu_dv(np.linspace(0, 50, 101)) < 0)  # falling
+
+
+def _stribeck2_max_steepness(law):
+    """max_v |μ'| v / μ of a Stribeck law with n = 2 in closed form: with t = (v/v_s)², r = (μ_s − μ_k)/μ_k,
+    |μ'| v/μ = 2 t r e^(−t) / (1 + r e^(−t)); d/dt ln(...) = 0 gives t* = 1 + r e^(−t*) and the maximum
+    2 (t* − 1) at v* = v_s sqrt(t*) (t* is bracketed by [1, 1 + r])."""
+    from scipy.optimize import brentq
+    r = (law.mu_s - law.mu_k) / law.mu_k
+    t = brentq(lambda t: t - 1.0 - r * math.exp(-t), 1.0, 1.0 + r, xtol=1e-14)
+    return 2.0 * (t - 1.0), law.v_s_m_s * math.sqrt(t)
+
+
+def test_critical_contact_characteristics():
+    """issue 9 / MODEL §9: the critical contact conditions are physical Stribeck characteristics (μ inside
+    0.05–0.4 at every speed, v_s ≥ 3 km/h, a static plateau) with a large static-to-kinetic drop, and their
+    friction steepness max_v |μ'| v/μ, the lever of the falling-friction input against the lateral-friction
+    damping (docs/model.md §6), exceeds that of every dry-rail characteristic."""
+    v = np.linspace(0.0, 200 * KMH, 400001)
+    steep = {}
+    for name in ("dry", "high", "steep1", "steep2", "contaminated", "weld"):
+        law = characteristic(name)
+        assert isinstance(law, StribeckLaw) and law.exponent == 2.0
+        s_max, v_max = _stribeck2_max_steepness(law)
+        s = np.abs(law.dmu_dv(v)) * v / law.mu(v)
+        assert s.max() == pytest.approx(s_max, rel=1e-6)
+        assert v[s.argmax()] == pytest.approx(v_max, rel=1e-3)
+        steep[name] = s_max
+    for name in ("contaminated", "weld"):
+        law = characteristic(name)
+        mu = law.mu(v)
+        assert mu.min() >= 0.05 - 1e-12 and mu.max() <= 0.4 + 1e-12
+        assert law.v_s_m_s >= 3.0 * KMH - 1e-12
+        assert law.dmu_dv(0.0) == 0.0
+        assert law.mu_s / law.mu_k >= 2 * characteristic("dry").mu_s / characteristic("dry").mu_k
+        assert steep[name] > max(steep[n] for n in ("dry", "high", "steep1", "steep2"))
 
 
 def test_steepness_family_ordering():
