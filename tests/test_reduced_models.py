@@ -2,6 +2,7 @@
 consistency of eigenvalues and energy, bad input."""
 import subprocess
 import sys
+from dataclasses import replace
 from functools import lru_cache
 
 import numpy as np
@@ -114,6 +115,42 @@ def test_frame_and_minimal_share_the_mode():
     f_mode = frame_mode_data(minimal().params).f_hz
     assert ef.crit_freq_hz == pytest.approx(f_mode, rel=0.01)
     assert ef.crit_freq_hz == pytest.approx(em.crit_freq_hz, rel=0.01)
+
+
+@pytest.mark.parametrize("clearance", [True, False], ids=["clearance", "rigid-elements"])
+def test_one_contact_has_the_distributed_magnets_yaw_stiffness_and_damping(clearance):
+    """The fictitious contact point of the minimal / brake frame model (one_contact, ξ_C = ξ_P + r_g over
+    the body-fixed pole area) has, about the pivot of the frame mode, the distributed magnet's magnetic yaw
+    stiffness tᵀ K_mag t = Σ_b k_e (ξ_e − ξ_P)² and its yaw damping by friction ∂(tᵀQ)/∂α̇ (longitudinal
+    falling friction with lever η_P, lateral friction μ F_N,e/v (ξ_e − ξ_P)² of the elements fixed to the
+    body): elements held with clearance (aligned on the rail head) contribute to neither."""
+    from mtb_mbs.model import core as mc
+    from mtb_mbs.reduced.common import one_contact
+    p = load_params(overrides={"elements.intermediate_clearance": clearance})
+    mode = frame_mode_data(p)
+    t = pivot_transform(mode.pivots)[0:3, 0]
+    # (no motional eddy MMF, as in the one-contact models: uniform flux density, F_N,e ∝ A_e)
+    dist = replace(mc.contacts_from_params(p), w_motional=np.zeros(p.elements.n_e))
+    one = one_contact(p, mode.pivots[0][0])
+    assert dist.clearance.any() == clearance and not one.clearance.any()
+    k, c = [], []
+    for cs in (dist, one):
+        core = mc.core_from_params(p, kinematics="linear", circuit="quarter", lateral_friction=True, contacts=cs)
+        phi = mc.steady_flux(core, np.zeros((1, 3)), 1e-9, p.supply.u_B_V)
+        k.append(t @ mc.magnetic_lateral_stiffness(core, phi) @ t)
+        v, h = 10 * KMH, 1e-6
+        Qp, Qm = (mc.evaluate(core, np.zeros((1, 3)), s * h * t[None, :], phi, v, p.supply.u_B_V).Q[0] @ t
+                  for s in (1.0, -1.0))
+        c.append(-(Qp - Qm) / (2 * h))
+    assert k[1] == pytest.approx(k[0], rel=1e-8)
+    assert c[1] == pytest.approx(c[0], rel=1e-6)
+    # closed form of the stiffness: the body-fixed elements' lateral springs about the pivot
+    core = mc.core_from_params(p, kinematics="linear", circuit="quarter", contacts=dist)
+    phi = mc.steady_flux(core, np.zeros((1, 3)), 1e-9, p.supply.u_B_V)
+    K_e = mc.magnetic_lateral_stiffness(core, phi)[1, 1]          # Σ_b k_e, k_e ∝ A_e
+    A, body = dist.area_m2, ~dist.clearance
+    assert k[0] == pytest.approx(K_e * np.sum(A * body * (dist.xi_m - mode.pivots[0][0]) ** 2)
+                                 / np.sum(A * body), rel=1e-6)
 
 
 def test_corner_model_flux_drops_most_at_leading_endpiece():

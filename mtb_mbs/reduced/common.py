@@ -81,29 +81,36 @@ def one_contact(p: BrakeParams, pivot_xi_m: float | None = None, *,
     ``ContactSet.condensed``; η_C = area centroid).
 
     Longitudinal position [choice, docs/model_reduced.md]: ξ_C = ξ_P + r_g,
-    r_g = sqrt(Σ A_e (ξ_e − ξ_P)² / Σ A_e) the radius of gyration of the pole
-    area about the pivot (front side).  Then the one-point magnet has the
-    distributed magnet's magnetic yaw stiffness about P (Σ k_e l_x,e²) and
-    its first-order air-gap modulation under yaw (Σ A_e s'(Δy_e) l_x,e); the
-    area centroid would lose both when the pivot lies on the centre line.
+    r_g = sqrt(Σ_b A_e (ξ_e − ξ_P)² / Σ_e A_e) with Σ_b over the elements fixed
+    to the magnet body (all, unless elements.intermediate_clearance holds the
+    intermediate ones aligned on the rail head) and Σ_e over all: the radius of
+    gyration about the pivot (front side) of the pole area that follows the
+    body.  The one point carries the whole area (attraction, normal force) and
+    then has the distributed magnet's magnetic yaw stiffness about P
+    (Σ_b k_e l_x,e², k_e ∝ A_e), its first-order air-gap modulation under yaw
+    (Σ_b A_e s'(Δy_e) l_x,e) and its lateral-friction yaw damping
+    (Σ_b μ F_N,e l_x,e² / v, F_N,e ∝ A_e); elements with clearance contribute
+    none of the three.  The area centroid would lose all of them when the
+    pivot lies on the centre line.
     ``pivot_xi_m=None`` or ``contact_xi_m`` given: C at the centroid / at
     ``contact_xi_m``.  Without ``motional_eddy`` the motional weight is 0
     (minimal and brake frame model, Papers B-D: transformer eddy currents only).
-    The one contact is rigidly fixed to the magnet (element clearances do not
-    apply); per-element friction laws cannot be condensed into it (ModelError).
+    The one contact itself is rigidly fixed to the magnet (the clearances enter
+    through r_g only); per-element friction laws cannot be condensed into it
+    (ModelError).
     """
     cs = mc.contacts_from_params(p)
     if np.unique(cs.friction_class).size > 1:
         raise ModelError("friction.endpiece_characteristic: the endpieces have their own friction law, which the "
                          "one-contact models (minimal, brake frame) cannot represent; use the corner or the full model")
-    # one rigid contact point per magnet (Papers B-D): element clearances do not apply
-    cs = replace(cs, clearance=np.zeros(cs.n, dtype=bool))
-    one = cs.condensed([list(range(cs.n))])
+    body = ~cs.clearance
+    # one rigid contact point per magnet (Papers B-D)
+    one = replace(cs, clearance=np.zeros(cs.n, dtype=bool)).condensed([list(range(cs.n))])
     if contact_xi_m is not None:
         one = replace(one, xi_m=np.array([float(contact_xi_m)]))
     elif pivot_xi_m is not None and np.isfinite(pivot_xi_m):
         A = cs.area_m2
-        r_g = float(np.sqrt(np.sum(A * (cs.xi_m - pivot_xi_m) ** 2) / A.sum()))
+        r_g = float(np.sqrt(np.sum(A * body * (cs.xi_m - pivot_xi_m) ** 2) / A.sum()))
         one = replace(one, xi_m=np.array([pivot_xi_m + r_g]))
     if not motional_eddy:
         one = replace(one, w_motional=np.zeros(1))
