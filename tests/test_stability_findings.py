@@ -1,13 +1,24 @@
 """Qualitative published findings (MODEL §10, thesis §3.3-3.5) reproduced by
 the reduced models.
 
-Parameter variants (stated, not hidden): with the reference modal damping
-ratio ζ = 1 % the minimal model is stable over the whole range (measured:
-dry needs ζ < 0.46 %, see docs/model_reduced.md), so the minimal-model
-findings are checked at ζ = 0.2 % (LOW_DAMPING); the anti-phase control
-window exists for steep2 at ζ = 0.3 % (CONTROL_DAMPING).  The expectations
-come from the physics (signs of eigenvalues and energies, orderings), not
-from stored outputs.
+Where the findings are checked (stated, not hidden).  The reference frame
+(docs/model.md §5) puts the pivot of the 28 Hz corner mode 0.337 m inboard of
+the contact line, so the minimal model (no lateral friction, Papers B, C) shows
+the literature's two-Hopf structure at the reference itself (ζ = 1 %, dry:
+Hopf pair ≈ 19 / 4 km/h).  Most findings are therefore checked on the
+reference set (REFERENCE_DAMPING).  Two need a stated variant:
+* the steepness family high -> steep1 -> steep2 as a whole: at ζ = 1 % the
+  flattest, "high", is stable everywhere (max Re λ ≈ −0.15 1/s), so the family
+  ordering is checked at ζ = 0.6 % (FAMILY_DAMPING; it holds for ζ in
+  0.5–0.8 %: at 0.9 % the upper points of high and steep1 cross, the same
+  near-threshold inversion docs/model_reduced.md reports), and at the reference
+  for the two members that have a pair there;
+* the anti-phase control window (steep2, the steepest): the gain is bounded
+  above by the static divergence k_max ≈ ω_f (∂C_φ/∂φ)/g (docs/model_reduced.md
+  §3) while the falling-friction input grows with l_y², so a window that covers
+  the whole range needs ζ ≥ 2.3 % for steep2 (CONTROL_DAMPING = 2.5 %).
+The expectations come from the physics (signs of eigenvalues and energies,
+orderings), not from stored outputs.
 """
 from functools import lru_cache
 
@@ -21,24 +32,28 @@ from mtb_mbs.stability import (energy_linear_mode, eigen_analysis, find_hopf_poi
 from mtb_mbs.stability.control import closed_loop_sweep, gain_window
 from mtb_mbs.stability.hopf import KMH
 
-LOW_DAMPING = 0.002
-CONTROL_DAMPING = 0.003
+REFERENCE_DAMPING = load_params().damping.modal_damping_ratio
+FAMILY_DAMPING = 0.006
+CONTROL_DAMPING = 0.025
 
 
 @lru_cache(None)
-def minimal(ch: str, zeta: float = LOW_DAMPING):
+def minimal(ch: str, zeta: float = REFERENCE_DAMPING):
     return MinimalModel(load_params(overrides={"friction.characteristic": ch,
                                                "damping.modal_damping_ratio": zeta}))
 
 
 @lru_cache(None)
-def hopf_of(ch: str):
-    m = minimal(ch)
+def hopf_of(ch: str, zeta: float = REFERENCE_DAMPING):
+    m = minimal(ch, zeta)
     sw = velocity_sweep(m, velocity_grid_kmh(150, 0.5, 60) * KMH)
     return sw, find_hopf_points(m, sw)
 
 
 def test_dry_two_hopf_points_unstable_between():
+    """The reference brake's minimal model (dry, ζ = 1 %): loss and regain of stability, unstable only
+    between the two Hopf points (Paper C)."""
+    assert REFERENCE_DAMPING == 0.01
     sw, hopf = hopf_of("dry")
     assert [h.kind for h in hopf] == ["loss", "regain"]
     v_hi, v_lo = hopf[0].v_kmh, hopf[1].v_kmh
@@ -51,14 +66,21 @@ def test_dry_two_hopf_points_unstable_between():
 
 def test_steeper_friction_moves_both_hopf_points_down():
     """high -> steep1 -> steep2: both Hopf points at lower velocities
-    (opposite to a pure friction oscillator, thesis §3.5.1)."""
-    pts = [hopf_of(ch)[1] for ch in ("high", "steep1", "steep2")]
+    (opposite to a pure friction oscillator, thesis §3.5.1), for the whole
+    family at FAMILY_DAMPING; at the reference damping the flattest member is
+    stable and the two steeper ones keep the ordering."""
+    pts = [hopf_of(ch, FAMILY_DAMPING)[1] for ch in ("high", "steep1", "steep2")]
     for p in pts:
         assert [h.kind for h in p] == ["loss", "regain"]
     upper = [p[0].v_kmh for p in pts]
     lower = [p[1].v_kmh for p in pts]
     assert upper[0] > upper[1] > upper[2]
     assert lower[0] > lower[1] > lower[2]
+    sw_high, hopf_high = hopf_of("high")
+    assert hopf_high == [] and np.all(sw_high.max_real < 0)
+    ref = [hopf_of(ch)[1] for ch in ("steep1", "steep2")]
+    assert all([h.kind for h in p] == ["loss", "regain"] for p in ref)
+    assert ref[0][0].v_kmh > ref[1][0].v_kmh and ref[0][1].v_kmh > ref[1][1].v_kmh
 
 
 @pytest.mark.parametrize("ch", ["dry", "steep2"])
@@ -75,16 +97,16 @@ def test_energy_input_changes_sign_at_hopf(ch):
 
 @pytest.mark.slow
 def test_limit_cycles_grow_with_steepness_and_lower_mean_attraction():
-    """At 12 km/h (inside every window) the periodic orbit (shooting on the
-    Poincaré map, started from a short simulation) is stable (Floquet
-    multipliers inside the unit circle: supercritical side), larger for
-    steeper friction, and lowers the mean attraction force below the
-    quasi-steady one (thesis §3.5.1, MODEL §10)."""
+    """At 12 km/h (inside every window of the family at FAMILY_DAMPING) the
+    periodic orbit (shooting on the Poincaré map, started from a short
+    simulation) is stable (Floquet multipliers inside the unit circle:
+    supercritical side), larger for steeper friction, and lowers the mean
+    attraction force below the quasi-steady one (thesis §3.5.1, MODEL §10)."""
     from mtb_mbs.stability.periodic import find_periodic_orbit
     v = 12 * KMH
     amps = []
     for ch in ("high", "steep1", "steep2"):
-        m = minimal(ch)
+        m = minimal(ch, FAMILY_DAMPING)
         assert eigen_analysis(m, v).max_real > 0
         x0 = m.steady_state(v)
         sim = simulate(m, v, 1.0, x_init=x0 + np.array([0.03, 0, 0]), method="LSODA", rtol=1e-6)
@@ -102,8 +124,9 @@ def test_limit_cycles_grow_with_steepness_and_lower_mean_attraction():
 
 @pytest.mark.slow
 def test_stick_in_cycles_at_very_low_velocity():
-    """Below the Hopf point of the rational (public, no plateau) law the
-    cycle at 1 km/h reaches sticking (|v_r,x| < 2 ε_v for a share of time)."""
+    """Below the Hopf point of the rational (public, no plateau) law (reference
+    damping: one "loss" point at ≈ 6 km/h) the cycle at 1 km/h reaches sticking
+    (|v_r,x| < 2 ε_v for a share of time)."""
     m = minimal("rational-dry")
     v = 1.0 * KMH
     assert eigen_analysis(m, v).max_real > 0
@@ -115,6 +138,8 @@ def test_stick_in_cycles_at_very_low_velocity():
 
 
 def test_anti_phase_control_stabilizes_where_constant_force_does_not():
+    """Thesis §3.4, MODEL §10: for the steepest characteristic the anti-phase flux control keeps the whole
+    range stable, the constant-normal-force control does not (at CONTROL_DAMPING, module docstring)."""
     m = minimal("steep2", CONTROL_DAMPING)
     v = velocity_grid_kmh(150, 0.5, 40) * KMH
     cf = closed_loop_sweep(m, v, "constant-force")
@@ -147,10 +172,11 @@ def test_frame_reference_critical_frequency_28hz():
 @pytest.mark.slow
 def test_upper_hopf_is_supercritical():
     """Stable small cycles on the unstable side of the upper Hopf point with
-    amplitude² ∝ (v_H − v) (soft loss of stability, thesis §3.5.1)."""
+    amplitude² ∝ (v_H − v) (soft loss of stability, thesis §3.5.1): the
+    reference brake's minimal model (dry, ζ = 1 %)."""
     from mtb_mbs.stability.periodic import cycle_at, cycle_branch
-    m = minimal("steep2")
-    v_h = hopf_of("steep2")[1][0].v_kmh
+    m = minimal("dry")
+    v_h = hopf_of("dry")[1][0].v_kmh
     start = cycle_at(m, (v_h - 1.5) * KMH)
     br = cycle_branch(m, np.array([v_h - 1.0, v_h - 0.5]) * KMH, start)
     assert len(br) == 2 and all(p.orbit.stable for p in [start] + br)
