@@ -207,8 +207,10 @@ def continue_hopf_curve(model_factory: Callable, p_name_or_setter, p_start: floa
         v, p = z * scale
         if not (v > 0 and np.isfinite(p)):
             raise _Fail()
-        m = model_at(p)
         try:
+            # a predictor or Newton iterate may leave the parameter's allowed range (e.g. δ_μ < 0
+            # beyond a fold near p = 0): a failed point, so the step is shortened, not an abort
+            m = model_at(p)
             x0 = np.asarray(steady_state(m, v, guess), float)
             e = eigen_of_jacobian(system_jacobian(m, x0, v), v, x0)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError):
@@ -246,6 +248,7 @@ def continue_hopf_curve(model_factory: Callable, p_name_or_setter, p_start: floa
         raise _Fail()
 
     # -- start: Hopf point at p_start nearest to the velocity guess --------------
+    model_at(p_start)     # a bad parameter key or value at the start is the user's error: raised as is
     z0 = np.array([v_guess_kmh * KMH / vs, p_start / ps])
     try:
         z0, g0, f0, x00 = solve_1d(z0, 0, None)
