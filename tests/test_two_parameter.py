@@ -4,18 +4,20 @@
     so the Hopf curve is p = (v − 1)², fold (minimum of p) at p = 0, v = 1,
     frequency 1/(2π) Hz on the curve.
 (2) Minimal model with the damping ratio ζ as second parameter: where the
-    curve crosses ζ = 0.2 % it must reproduce the one-parameter Hopf points
+    curve crosses the reference ζ = 1 % (where the reference brake's minimal
+    model has its Hopf pair) it must reproduce the one-parameter Hopf points
     (velocity sweep + Brent), every point must satisfy Re λ_crit = 0 when
     re-evaluated on a freshly built model, and the fold in ζ must separate
     "two Hopf points" from "stable everywhere" (docs/model_reduced.md §4:
-    critical ζ dry 0.45 %, steep2 0.73 %, measured there by a sweep).
+    critical ζ dry 1.673 %, steep2 2.729 %, measured there independently as the
+    root in ζ of max_v Re λ_crit(v, ζ), one-parameter maximization in v).
 """
 from functools import lru_cache
 
 import numpy as np
 import pytest
 
-from mtb_mbs.model.params import load_params, params_from_dict
+from mtb_mbs.model.params import ParameterError, load_params, params_from_dict
 from mtb_mbs.reduced import make_model
 from mtb_mbs.stability.continuation import ContinuationOptions
 from mtb_mbs.stability.eigen import eigen_analysis
@@ -62,6 +64,8 @@ def test_bad_input_is_a_clear_error():
         continue_hopf_curve(Oscillator, None, 1.0, -3.0)
     with pytest.raises(HopfCurveError, match="direction"):
         continue_hopf_curve(Oscillator, None, 1.0, 7.2, direction="up")
+    with pytest.raises(ParameterError, match="no_such_key"):
+        continue_hopf_curve(lambda P: make_model("minimal", P), "damping.no_such_key", 0.01, 10.0)
     with pytest.raises(ValueError, match="no Hopf point"):
         # no Hopf point at p = −0.5 (c < 0 for every v)
         continue_hopf_curve(Oscillator, None, -0.5, 7.2,
@@ -80,19 +84,21 @@ def model(ch, zeta):
 @lru_cache(None)
 def zeta_curve(ch, v_guess_kmh):
     opts = ContinuationOptions(ds=0.05, ds_max=0.3, p_min=0.0015, p_max=0.05)
-    return continue_hopf_curve(lambda P: make_model("minimal", P), ZETA, 0.002, v_guess_kmh,
+    return continue_hopf_curve(lambda P: make_model("minimal", P), ZETA, ZETA_REF, v_guess_kmh,
                                opts, params=base(ch), v_max_kmh=60.0)
 
 
-CASES = [("dry", 21.0, 0.0045), ("steep2", 16.0, 0.0073)]
+ZETA_REF = load_params().damping.modal_damping_ratio
+CASES = [("dry", 21.0, 0.01673), ("steep2", 16.0, 0.02729)]
 
 
 @pytest.mark.parametrize("ch,v_guess,zeta_doc", CASES)
 def test_minimal_hopf_curve_in_damping_ratio(ch, v_guess, zeta_doc):
     c = zeta_curve(ch, v_guess)
-    # crossings of ζ = 0.2 % equal the one-parameter Hopf points
-    ref = find_hopf_points(model(ch, 0.002), v_max_kmh=60.0, n=120)
-    got = np.array(c.velocities_at(0.002)) / KMH
+    # crossings of the reference ζ = 1 % equal the one-parameter Hopf points
+    assert ZETA_REF == 0.01
+    ref = find_hopf_points(model(ch, ZETA_REF), v_max_kmh=60.0, n=120)
+    got = np.array(c.velocities_at(ZETA_REF)) / KMH
     assert len(ref) == 2 and got.size == 2
     np.testing.assert_allclose(got, [h.v_kmh for h in ref], atol=0.05)
     # every curve point is a Hopf point of a freshly built model
@@ -131,8 +137,12 @@ def exp_law_params(delta, base=load_params()):
 def test_minimal_hopf_curve_in_delta_mu_has_a_minimal_friction_gradient():
     """Thesis §3.5.3 (Fig. 12): the Hopf curve H(δ_μ, v_v) has a fold δ_μ,H*
     below which no Hopf point exists.  Minimal model, reference damping,
-    exponential law: checked against one-parameter sweeps on both sides."""
-    opts = ContinuationOptions(ds=0.05, ds_max=0.3, p_min=0.2, p_max=2.0)
+    exponential law: checked against one-parameter sweeps on both sides and
+    against the energy balance at low speed, where the falling friction's
+    negative damping F_N0 |μ'(0)| l_y² = F_N0 (μ_s − μ_k) δ_μ l_y² (x-only
+    friction, lever arm l_y = |η_P|) meets the structural damping d_T:
+    δ_μ,H* ≈ d_T / (F_N0 (μ_s − μ_k) l_y²) (the weak EM coupling neglected)."""
+    opts = ContinuationOptions(ds=0.05, ds_max=0.3, p_min=0.02, p_max=2.0)
     m1 = make_model("minimal", exp_law_params(1.0))
     h1 = find_hopf_points(m1, v_max_kmh=60.0, v_min_kmh=0.5, n=120)
     assert len(h1) == 1
@@ -141,7 +151,10 @@ def test_minimal_hopf_curve_in_delta_mu_has_a_minimal_friction_gradient():
     assert np.max(np.abs(c.crit_real)) < 1e-6
     f = c.minimum_parameter()
     assert f is not None and c.maximum_parameter() is None
-    assert 0.2 < f.param < 1.0
+    F_N0 = m1.evaluate(m1.steady_state(f.v_v)[:, None], f.v_v).F_N.sum()
+    l_y = abs(m1.lever_arms()[0, 1])
+    delta_energy = m1.d_T / (F_N0 * (0.2 - 0.08) * l_y ** 2)
+    assert f.param == pytest.approx(delta_energy, rel=0.02)
     d = 0.01 * f.param
     below = find_hopf_points(make_model("minimal", exp_law_params(f.param - d)),
                              v_max_kmh=5.0, v_min_kmh=0.02, n=200)
