@@ -43,7 +43,7 @@ def cmd_validate(args) -> int:
         if rep.cycle:
             cy = rep.cycle
             print(f"\n# post-critical yaw amplitude of corner 1 at {cy['v_kmh']:g} km/h "
-                  f"({cy.get('overrides')}, lateral friction off), {cy['t_end_s']:g} s")
+                  f"(overrides {cy.get('overrides')}), {cy['t_end_s']:g} s")
             for lab, s in cy["steps"].items():
                 print(f"{lab:<28} last second {s['amplitude_last_s_rad'] * 1e3:8.3f} mrad, "
                       f"second before {s['amplitude_previous_s_rad'] * 1e3:8.3f} mrad, "

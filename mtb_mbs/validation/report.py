@@ -168,8 +168,9 @@ def render_markdown(rep: ValidationReport) -> str:
          "DOPRI5/ODE23 vs scipy DOP853 (rtol 1e-10) from x0 + 1 mrad, relative L2 norm of the "
          "difference over the deviation from x0 (mechanical states and fluxes separately, worst shown).",
          "",
-         "Hopf comparisons use stated variants (the reference brake is stable everywhere, "
-         "docs/model_reduced.md §4): " + "; ".join(v.name for v in HOPF_VARIANTS) + ".", "",
+         "Hopf comparisons use cases with an unstable window at the reference damping "
+         "(docs/model_reduced.md §4; lateral friction off, or the critical contact condition "
+         "'contaminated'): " + "; ".join(v.name for v in HOPF_VARIANTS) + ".", "",
          "| case | quantity | measured | tolerance | unit | result | detail |", "|---|---|---|---|---|---|---|"]
     for c in rep.checks:
         L.append(f"| {c.case} | {c.quantity} | {c.measured:.3g} | {c.tolerance:.3g} | {c.unit} | "
@@ -194,7 +195,7 @@ def render_markdown(rep: ValidationReport) -> str:
         L.append("")
     if rep.cycle:
         cy = rep.cycle
-        L += [f"### Post-critical amplitude at {cy['v_kmh']:g} km/h ({cy.get('overrides')}, lateral friction off)", "",
+        L += [f"### Post-critical amplitude at {cy['v_kmh']:g} km/h (overrides {cy.get('overrides')})", "",
               f"Same initial kick (brake frame critical mode, ψ₁ = {cy['kick_rad'] * 1e3:g} mrad), "
               f"Exudyn DOPRI5 over {cy['t_end_s']:g} s; yaw amplitude of corner 1 (half peak-to-peak); "
               "dominant frequency from the spectrum of the last 2 s (0.5 Hz resolution).", "",

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 from mtb_mbs.model.params import load_params
 from mtb_mbs.stability.hopf import velocity_grid_kmh
-from mtb_mbs.validation.cases import (HOPF_VARIANTS, VARIANTS, ZETA, compare_hopf, compare_point,
+from mtb_mbs.validation.cases import (HOPF_VARIANTS, VARIANTS, compare_hopf, compare_point,
                                       compare_time)
 from mtb_mbs.validation.chain import (CHAIN_STEPS, ChainResult, contact_stiffness_diagnostic,
                                       limit_cycle_comparison, run_chain)
@@ -46,9 +46,13 @@ def _chain_dict(c: ChainResult) -> dict:
             "rows": c.rows}
 
 
+# The reference brake (dry) and the documented critical contact condition, under which the full model with
+# lateral friction loses stability at the 28 Hz corner mode (docs/model.md §6); the latter also in --quick.
+# (Earlier reference: "zeta 0.3 %", needed while no reference-damping case was unstable.)
+CRITICAL = {"friction.characteristic": "contaminated"}
 CHAIN_VARIANTS = (
     ("reference", {}),
-    ("zeta 0.3 %", {ZETA: 0.003}),
+    ("contaminated", CRITICAL),
 )
 
 
@@ -93,7 +97,7 @@ def run_validation(quick: bool = False, progress: bool = True, cycle: bool | Non
     cyc = None
     if cycle:
         bar.set_postfix_str("limit cycle")
-        ov = {ZETA: 0.003}
+        ov = dict(CRITICAL)
         cyc = limit_cycle_comparison(ov, 10.0)
         cyc["overrides"] = ov
         bar.update(1)
