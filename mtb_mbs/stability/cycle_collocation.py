@@ -1,0 +1,676 @@
+"""Continuation of periodic orbits by orthogonal collocation (AUTO-07p /
+MatCont method; discretization in :mod:`mtb_mbs.stability.collocation`, mesh
+adaptation in :mod:`mtb_mbs.stability.mesh`).
+
+Problem: :class:`~mtb_mbs.stability.continuation.ContinuationProblem`
+(ẋ = F(x, p), scales, bounds).  Algorithm: :class:`Collocation` (ntst mesh
+intervals, ncol Gauss points per interval, mesh adaptation every
+``adapt_every`` steps).  Options:
+:class:`~mtb_mbs.stability.continuation.ContinuationOptions` (steps, bounds,
+tolerances) plus a wall-time budget and a period bound.  Result: a
+:class:`~mtb_mbs.stability.branch.Branch` of kind "cycle" (same fields as the
+shooting continuation) with the collocation orbits attached.
+
+Unknowns y = (u, T, p), u in scaled units x / x_scale.  Pseudo-arclength
+continuation: predictor y + Δs τ, Newton corrector on [collocation;
+periodicity; phase (reference: the previous orbit); τ·(y − y_pred) = 0] with
+the weighted inner product ⟨y, y'⟩ = ∫u·u' dτ + T T'/T_s² + p p'/p_s²; the
+tangent of the new point solves [J; phase(self); τ_oldᵀ] τ = e.  Step control:
+Δs grows ×1.5 after ≤ 3 Newton iterations and shrinks after many, halves on
+failure or when the tangent turns by more than ``max_turn_deg``; a Newton
+iterate outside the parameter or period bounds fails the step.
+
+Floquet multipliers: eigenvalues of the discrete monodromy M = −F⁻¹E of the
+condensed collocation Jacobian; the trivial one (eigenvector along f) is split
+off.  Test functions (sign changes between consecutive points, located by the
+secant/Illinois method on the step length): LPC dp/ds; PD Π(μ_i + 1); NS
+Π_{i<j}(μ_i μ_j − 1) (a complex pair on the unit circle); BPC the sign of the
+determinant of the bordered Jacobian (without an LPC in the same step).
+Start from a Hopf point (orbit x_H + ε Re(q e^{2πiτ}) from its critical
+eigenvector q, tangent along the eigenfunction) or from a given orbit (one
+period integrated from (x0, T), corrected at fixed p).
+"""
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from mtb_mbs.stability.branch import Branch, SpecialPoint
+from mtb_mbs.stability.collocation import (at_collocation_points, derivative_at_collocation_points,
+                                           evaluate_piecewise, lagrange_basis, node_times, scheme,
+                                           solve_bordered, collocation_residual)
+from mtb_mbs.stability.continuation import (ContinuationError, ContinuationOptions,
+                                            ContinuationProblem, _NoConvergence, _secant_refine,
+                                            _split_multipliers)
+from mtb_mbs.stability.mesh import error_estimate, remesh
+
+
+class BudgetExhausted(RuntimeError):
+    """Internal: the wall-time budget ran out."""
+
+
+class _Fail(_NoConvergence):
+    """A corrector or linear solve that did not converge."""
+
+
+@dataclass(frozen=True)
+class Collocation:
+    """Orthogonal collocation: ``ntst`` mesh intervals with ``ncol`` Gauss
+    points each (degree-ncol polynomials), mesh adapted by equidistribution
+    every ``adapt_every`` continuation steps (0: fixed uniform mesh);
+    ``uniform`` is the floor of the monitor function (share of a uniform
+    mesh, see :mod:`mtb_mbs.stability.mesh`)."""
+    ntst: int = 60
+    ncol: int = 4
+    adapt_every: int = 3
+    uniform: float = 0.05
+
+    def __post_init__(self):
+        def bad(k, v, rng):
+            raise ContinuationError(f"Collocation.{k} = {v!r}: allowed {rng}")
+        if int(self.ntst) < 2:
+            bad("ntst", self.ntst, ">= 2")
+        if not 1 <= int(self.ncol) <= 7:
+            bad("ncol", self.ncol, "1 … 7")
+        if int(self.adapt_every) < 0:
+            bad("adapt_every", self.adapt_every, ">= 0")
+        if not (np.isfinite(self.uniform) and 0 <= self.uniform <= 1):
+            bad("uniform", self.uniform, "[0, 1]")
+
+
+@dataclass
+class CollocationOrbit:
+    """One periodic orbit: mesh τ (N + 1,), node values x (N m + 1, n)
+    (unscaled), period, parameter; ``x(t)`` evaluates it at times t [s]."""
+    tau: np.ndarray
+    nodes: np.ndarray
+    period_s: float
+    param: float
+    ncol: int
+
+    def x(self, t) -> np.ndarray:
+        """States (len(t), n) at times t [s] (periodic)."""
+        return evaluate_piecewise(self.tau, self.nodes, self.ncol, np.asarray(t, float) / self.period_s)
+
+    def sample(self, n_points: int = 400):
+        """(t (n_points,), X (n_points, n)) uniformly over one period."""
+        t = np.linspace(0.0, self.period_s, int(n_points), endpoint=False)
+        return t, self.x(t)
+
+
+# ---------------------------------------------------------------------------
+# evaluation of f, ∂f/∂x, ∂f/∂p at many states (scaled coordinates)
+# ---------------------------------------------------------------------------
+class _Evaluator:
+    """F_s(u) = f(x_s u)/x_s, A_s = S⁻¹ ∂f/∂x S, Fp_s = S⁻¹ ∂f/∂p at K states
+    u (K, n).  Uses ``problem.batch_jacobian(X (n, K), p) -> (F (n, K),
+    A (K, n, n), Fp (n, K))`` when the problem provides it, else central
+    differences of the rhs: one call with all 2n + 1 perturbed columns when
+    it is vectorized, a loop over the states otherwise."""
+
+    def __init__(self, problem: ContinuationProblem):
+        self.pb = problem
+        self.xs = problem.x_scale
+        self.n = problem.n
+        self.batch = getattr(problem, "batch_jacobian", None)
+        self.calls = 0
+
+    def _rhs(self, X, p):
+        pb = self.pb
+        if pb.vectorized:
+            return np.asarray(pb._rhs(0.0, X, p), float)
+        return np.column_stack([np.asarray(pb._rhs(0.0, X[:, i], p), float)
+                                for i in range(X.shape[1])])
+
+    def f(self, Us, p):
+        self.calls += 1
+        X = (Us * self.xs).T
+        return (self._rhs(X, p) / self.xs[:, None]).T
+
+    def f_jac(self, Us, p):
+        self.calls += 1
+        xs, n = self.xs, self.n
+        K = Us.shape[0]
+        X = np.ascontiguousarray((Us * xs).T)                       # (n, K)
+        if self.batch is not None:
+            F, A, Fp = self.batch(X, p)
+            F = np.asarray(F, float); A = np.asarray(A, float); Fp = np.asarray(Fp, float)
+        else:
+            h = 1e-6 * np.maximum(np.abs(X), xs[:, None])            # (n, K)
+            big = np.empty((n, K * (2 * n + 1)))
+            big[:, :K] = X
+            for j in range(n):
+                Xp = X.copy(); Xp[j] += h[j]
+                Xm = X.copy(); Xm[j] -= h[j]
+                big[:, K * (1 + j):K * (2 + j)] = Xp
+                big[:, K * (1 + n + j):K * (2 + n + j)] = Xm
+            Fb = self._rhs(big, p)
+            F = Fb[:, :K]
+            A = np.empty((K, n, n))
+            for j in range(n):
+                A[:, :, j] = ((Fb[:, K * (1 + j):K * (2 + j)] - Fb[:, K * (1 + n + j):K * (2 + n + j)])
+                              / (2.0 * h[j])[None, :]).T
+            hp = 1e-6 * max(abs(p), self.pb.p_scale)
+            Fp = (self._rhs(X, p + hp) - self._rhs(X, p - hp)) / (2.0 * hp)
+        Fs = (F / xs[:, None]).T
+        As = A * xs[None, None, :] / xs[None, :, None]
+        Fps = (Fp / xs[:, None]).T
+        if not (np.all(np.isfinite(Fs)) and np.all(np.isfinite(As)) and np.all(np.isfinite(Fps))):
+            raise _Fail("non-finite right-hand side")
+        return np.ascontiguousarray(Fs), np.ascontiguousarray(As), np.ascontiguousarray(Fps)
+
+
+# ---------------------------------------------------------------------------
+# points of the branch
+# ---------------------------------------------------------------------------
+@dataclass
+class _Pt:
+    tau: np.ndarray          # mesh (N+1,)
+    U: np.ndarray            # nodes, scaled (Nm+1, n)
+    T: float
+    p: float
+    tU: np.ndarray | None = None     # tangent
+    tT: float = 0.0
+    tp: float = 0.0
+    mult: np.ndarray | None = None
+    trivial: complex = 1.0
+    det: float = 1.0         # sign of det of the bordered Jacobian (tangent system)
+    iters: int = 0
+    xmax: float = np.nan
+    xmin: float = np.nan
+    err: float = np.nan
+
+
+class _Engine:
+    """Residuals, Newton corrector, tangents and multipliers on one problem."""
+
+    def __init__(self, problem: ContinuationProblem, disc: Collocation, o: ContinuationOptions,
+                 T_s: float, p_lo: float, p_hi: float, T_max: float, deadline: float):
+        self.pb = problem
+        self.n = problem.n
+        self.disc = disc
+        self.m = int(disc.ncol)
+        self.N = int(disc.ntst)
+        self.sch = scheme(self.m)
+        self.o = o
+        self.ev = _Evaluator(problem)
+        self.T_s = float(T_s)
+        self.th_T = 1.0 / self.T_s ** 2
+        self.th_p = 1.0 / problem.p_scale ** 2
+        self.p_lo, self.p_hi = p_lo, p_hi
+        self.T_max = T_max
+        self.deadline = deadline
+        self.solves = 0
+        # dense sampling of each interval for max/min of the measured state
+        s = np.linspace(0.0, 1.0, 2 * self.m + 1)
+        self._Vs = lagrange_basis(self.m, s)[0]
+        self._d0 = lagrange_basis(self.m, [0.0])[1][0]
+
+    # -- inner products ---------------------------------------------------------
+    def _gauss_weights(self, tau):
+        h = np.diff(tau)
+        return (h[:, None] * self.sch.w[None, :]).ravel()           # (N m,)
+
+    def ip(self, tau, Ua, Ta, pa, Ub, Tb, pb):
+        Xa = at_collocation_points(Ua, self.sch)
+        Xb = at_collocation_points(Ub, self.sch)
+        return float(np.sum(self._gauss_weights(tau)[:, None] * Xa * Xb)
+                     + self.th_T * Ta * Tb + self.th_p * pa * pb)
+
+    def normalize(self, tau, tU, tT, tp):
+        nn = np.sqrt(self.ip(tau, tU, tT, tp, tU, tT, tp))
+        return tU / nn, tT / nn, tp / nn
+
+    # -- linear algebra -----------------------------------------------------------
+    def _border(self, tau, dref, tX, tT, tp, natural):
+        """bord_c (2, N m, n), bord_w (2, 2): phase row (reference derivative
+        dref at the Gauss points) and the arclength row (tangent tX at the
+        Gauss points) or, if natural, the row δp."""
+        N, m = tau.size - 1, self.m
+        wq = self._gauss_weights(tau)[:, None]
+        bc = np.zeros((2, N * m, self.n))
+        bw = np.zeros((2, 2))
+        bc[0] = wq * dref
+        if natural:
+            bw[1, 1] = 1.0
+        else:
+            bc[1] = wq * tX
+            bw[1] = (self.th_T * tT, self.th_p * tp)
+        return bc, bw
+
+    def _solve(self, tau, T, FAP, bc, bw, rhs):
+        F, A, Fp = FAP
+        self.solves += 1
+        ok, y, E, Fm, sign, logdet = solve_bordered(np.diff(tau), float(T), F, A, Fp, self.sch.L,
+                                                     self.sch.D, bc, bw, np.ascontiguousarray(rhs))
+        if not ok or not np.all(np.isfinite(y)):
+            raise _Fail("singular collocation system")
+        return y, E, Fm, sign
+
+    def check_budget(self):
+        if time.perf_counter() > self.deadline:
+            raise BudgetExhausted
+
+    # -- Newton ---------------------------------------------------------------------
+    def correct(self, tau, U, T, p, dref, tangent=None, p_fixed=None):
+        """Newton on the collocation system with the phase condition w.r.t.
+        dref and either the arclength condition (tangent = (tU, tT, tp, U_p,
+        T_p, p_p)) or p = p_fixed.  Returns (U, T, p, iterations, last FAP)."""
+        o = self.o
+        sch = self.sch
+        n = self.n
+        h = np.diff(tau)
+        natural = tangent is None
+        if natural:
+            bc, bw = self._border(tau, dref, None, 0.0, 0.0, True)
+        else:
+            tU, tT, tp, Up, Tp, pp = tangent
+            tX = at_collocation_points(tU, sch)
+            bc, bw = self._border(tau, dref, tX, tT, tp, False)
+            wq = self._gauss_weights(tau)[:, None]
+            Xp = at_collocation_points(Up, sch)
+        U = U.copy()
+        step_old = np.inf
+        for it in range(1, o.max_newton_iter + 1):
+            self.check_budget()
+            Xc = at_collocation_points(U, sch)
+            FAP = self.ev.f_jac(Xc, p)
+            R = collocation_residual(U, h, T, FAP[0], sch.D)
+            r_per = U[-1] - U[0]
+            r_ph = float(np.sum(bc[0] * Xc))
+            if natural:
+                r_arc = p - p_fixed
+            else:
+                r_arc = float(np.sum(wq * (Xc - Xp) * tX) + self.th_T * (T - Tp) * tT
+                              + self.th_p * (p - pp) * tp)
+            rhs = -np.concatenate([R.ravel(), r_per, [r_ph, r_arc]])[:, None]
+            y, _, _, _ = self._solve(tau, T, FAP, bc, bw, rhs)
+            y = y[:, 0]
+            dU = y[:-2].reshape(U.shape)
+            dT, dp = y[-2], y[-1]
+            U = U + dU
+            T = T + dT
+            p = p + dp
+            step = max(float(np.max(np.abs(dU))), abs(dT) / self.T_s, abs(dp) / self.pb.p_scale)
+            if not (np.isfinite(step) and np.isfinite(T) and np.isfinite(p)):
+                raise _Fail("Newton diverged")
+            if not (0.0 < T < self.T_max) or not (self.p_lo < p < self.p_hi):
+                raise _Fail("Newton iterate outside the bounds")
+            if step < o.newton_tol:
+                return U, T, p, it, FAP
+            if it >= 3 and step > 0.5 * step_old:
+                raise _Fail("Newton does not contract")
+            step_old = step
+        raise _Fail("Newton: max_newton_iter reached")
+
+    def finish(self, tau, U, T, p, FAP, t_old, iters):
+        """Tangent (oriented along t_old), determinant sign, multipliers and
+        measures of a converged point (FAP: f, ∂f/∂x, ∂f/∂p at its Gauss points)."""
+        sch = self.sch
+        h = np.diff(tau)
+        dself = derivative_at_collocation_points(U, sch, h)
+        tUo, tTo, tpo = t_old
+        tXo = at_collocation_points(tUo, sch)
+        bc, bw = self._border(tau, dself, tXo, tTo, tpo, False)
+        size = U.size + 2
+        rhs = np.zeros((size, 1)); rhs[-1, 0] = 1.0
+        y, E, Fm, sign = self._solve(tau, T, FAP, bc, bw, rhs)
+        y = y[:, 0]
+        tU, tT, tp = self.normalize(tau, y[:-2].reshape(U.shape), y[-2], y[-1])
+        if self.ip(tau, tU, tT, tp, tUo, tTo, tpo) < 0:
+            tU, tT, tp = -tU, -tT, -tp
+        pt = _Pt(tau=tau, U=U, T=T, p=p, tU=tU, tT=tT, tp=tp, det=float(sign), iters=iters)
+        self.multipliers(pt, E, Fm, h)
+        self.measures(pt)
+        return pt
+
+    def multipliers(self, pt, E, Fm, h):
+        try:
+            M = -np.linalg.solve(Fm, E)
+        except np.linalg.LinAlgError:
+            raise _Fail("singular monodromy block") from None
+        f0 = (self._d0 @ pt.U[:self.m + 1]) / h[0]                  # u'(0) ∝ f(x(0))
+        pt.trivial, pt.mult = _split_multipliers(M, f0)
+
+    def measures(self, pt):
+        k = self.pb.measure
+        N, m = pt.tau.size - 1, self.m
+        blocks = pt.U[np.arange(N)[:, None] * m + np.arange(m + 1)[None, :], k]   # (N, m+1)
+        vals = blocks @ self._Vs.T
+        xs = self.pb.x_scale[k]
+        pt.xmax = float(vals.max() * xs)
+        pt.xmin = float(vals.min() * xs)
+
+    # -- end at a Hopf point ----------------------------------------------------------
+    def signed_amplitude(self, pt, ref):
+        """⟨u − ū, u_ref − ū_ref⟩ / ‖u_ref − ū_ref‖ (same mesh): the orbit's
+        oscillation measured along the reference orbit's; negative once the
+        branch has passed through zero amplitude (the orbit is the mirrored one)."""
+        a = pt.U - pt.U.mean(axis=0)
+        b = ref.U - ref.U.mean(axis=0)
+        nb = np.sqrt(self.ip(ref.tau, b, 0.0, 0.0, b, 0.0, 0.0)) or 1.0
+        return self.ip(ref.tau, a, 0.0, 0.0, b, 0.0, 0.0) / nb
+
+    def hopf_end(self, cur, new, ds):
+        """The step cur -> new crossed zero amplitude.  Secant iteration on the
+        step length for a point of vanishing signed amplitude (below
+        amplitude_stop); the Hopf point from p = p_H + c ε², T = T_H + d ε²
+        through the two bracketing orbits.  Returns (end point or None, H point)."""
+        g0, g1 = self.signed_amplitude(cur, cur), self.signed_amplitude(new, cur)
+        a, b, ga, gb = 0.0, ds, g0, g1
+        tol = self.o.amplitude_stop * 0.5
+        end = None
+        for _ in range(12):
+            s = b - gb * (b - a) / (gb - ga)
+            if not (min(a, b) < s < max(a, b)):
+                s = 0.5 * (a + b)
+            try:
+                pt = self.step(cur, s)
+            except _Fail:
+                break
+            g = self.signed_amplitude(pt, cur)
+            if abs(g) < tol:
+                end = pt
+                break
+            if np.sign(g) == np.sign(ga):
+                a, ga = s, g
+                gb *= 0.5
+            else:
+                b, gb = s, g
+                ga *= 0.5
+        lo, hi = cur, new
+        e0, e1 = g0 ** 2, g1 ** 2
+        pH = (lo.p * e1 - hi.p * e0) / (e1 - e0)
+        TH = (lo.T * e1 - hi.T * e0) / (e1 - e0)
+        hp = _Pt(tau=cur.tau, U=np.repeat(cur.U.mean(axis=0)[None, :], cur.U.shape[0], axis=0),
+                 T=TH, p=pH, mult=(end or cur).mult)
+        self.measures(hp)
+        return end, hp
+
+    # -- one continuation step ----------------------------------------------------------
+    def step(self, cur: _Pt, ds: float) -> _Pt:
+        Up = cur.U + ds * cur.tU
+        Tp = cur.T + ds * cur.tT
+        pp = cur.p + ds * cur.tp
+        dref = derivative_at_collocation_points(cur.U, self.sch, np.diff(cur.tau))
+        U, T, p, it, FAP = self.correct(cur.tau, Up, Tp, pp, dref,
+                                        tangent=(cur.tU, cur.tT, cur.tp, Up, Tp, pp))
+        return self.finish(cur.tau, U, T, p, FAP, (cur.tU, cur.tT, cur.tp), it)
+
+    def adapt(self, pt: _Pt) -> _Pt:
+        """Equidistributed mesh for pt; the point re-corrected on it at fixed p."""
+        tau, U, (tU,) = remesh(pt.tau, pt.U, self.m, uniform=self.disc.uniform, others=(pt.tU,))
+        dref = derivative_at_collocation_points(U, self.sch, np.diff(tau))
+        U, T, p, it, FAP = self.correct(tau, U, pt.T, pt.p, dref, p_fixed=pt.p)
+        new = self.finish(tau, U, T, p, FAP, (tU, pt.tT, pt.tp), pt.iters)
+        new.xmax, new.xmin = pt.xmax, pt.xmin
+        return new
+
+
+# ---------------------------------------------------------------------------
+# the algorithm
+# ---------------------------------------------------------------------------
+def _pd_test(pt):
+    return float(np.prod(pt.mult + 1.0).real)
+
+
+def _ns_test(pt):
+    m = pt.mult
+    val = 1.0
+    for i in range(len(m)):
+        for j in range(i + 1, len(m)):
+            val *= (m[i] * m[j] - 1.0)
+    return float(np.real(val))
+
+
+def _orbit_from_integration(problem, x0, T0, p0, tau, m):
+    """Nodes (scaled) of one period integrated from x0 at p0 (LSODA)."""
+    xs = problem.x_scale
+    sol = solve_ivp(lambda t, x: problem.f(x, p0), (0.0, T0), np.asarray(x0, float),
+                    method="LSODA", rtol=1e-10, atol=1e-10 * xs, dense_output=True)
+    if not sol.success:
+        raise ContinuationError(f"start orbit: integration over one period failed ({sol.message})")
+    t = node_times(tau, m) * T0
+    X = sol.sol(t).T
+    X[-1] = X[0]
+    return X / xs
+
+
+def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | None = None,
+                                options: ContinuationOptions | None = None, *,
+                                from_hopf: SpecialPoint | None = None, orbit=None,
+                                direction: float = -1.0, amplitude0: float | None = None,
+                                method: Collocation | None = None, max_wall_s: float = 600.0,
+                                period_max_s: float | None = None,
+                                progress: bool = True) -> Branch:
+    """Branch of periodic orbits by pseudo-arclength continuation of the
+    collocation equations (module docstring).
+
+    Start ``from_hopf`` (an "H" point with its eigenvector; first orbit of
+    amplitude ``amplitude0`` [units of the measured state, default 2·x_scale])
+    or from ``orbit`` at p = ``v_start`` (a PeriodicOrbit, a tuple (x0, T) or
+    a CollocationOrbit); ``direction`` = sign of dp at an orbit start.
+    ``method``: :class:`Collocation` (mesh).  ``options``: ds, ds_min, ds_max
+    (weighted arclength), p_min/p_max, max_steps, newton_tol (scaled Newton
+    step), max_newton_iter, detect, refine_tol, amplitude_stop.  Budget: the
+    continuation stops with the partial branch and a stop_reason saying so
+    after ``max_wall_s`` seconds or ``max_steps`` points; ``period_max_s``
+    bounds the period (default 20 × the start period).  Ends: amplitude below
+    amplitude_stop or a fold at vanishing amplitude (a Hopf point, labelled
+    "H"), the parameter or period bound, ds < ds_min.
+    """
+    o = options or ContinuationOptions()
+    disc = method or Collocation()
+    if not (np.isfinite(max_wall_s) and max_wall_s > 0):
+        raise ContinuationError(f"max_wall_s = {max_wall_s!r}: must be finite > 0")
+    t_start = time.perf_counter()
+    n, xs = problem.n, problem.x_scale
+    N, m = int(disc.ntst), int(disc.ncol)
+    tau0 = np.linspace(0.0, 1.0, N + 1)
+    t_nodes = node_times(tau0, m)
+    hopf_start = from_hopf is not None
+    if hopf_start:
+        if from_hopf.label != "H" or from_hopf.eigvec is None:
+            raise ContinuationError("from_hopf: expected a Hopf point ('H') with its eigenvector")
+        p0, T0 = float(from_hopf.param), float(from_hopf.period_s)
+    elif orbit is not None:
+        if v_start is None:
+            raise ContinuationError("continue_cycles: v_start is required with orbit=")
+        p0 = float(v_start)
+        if isinstance(orbit, CollocationOrbit):
+            T0 = float(orbit.period_s)
+        elif hasattr(orbit, "x_section"):
+            x0, T0 = np.asarray(orbit.x_section, float), float(orbit.period_s)
+        else:
+            x0, T0 = np.asarray(orbit[0], float), float(orbit[1])
+    else:
+        raise ContinuationError("continue_cycles: give from_hopf= or orbit= (with v_start)")
+    problem.check_p(p0, "start parameter")
+    if not (T0 > 0 and np.isfinite(T0)):
+        raise ContinuationError(f"start period {T0!r}: must be finite > 0")
+    T_max = 20.0 * T0 if period_max_s is None else float(period_max_s)
+    if not (T_max > T0):
+        raise ContinuationError(f"period_max_s = {period_max_s!r}: must exceed the start period {T0:g} s")
+    p_lo = max(o.p_min, problem.p_bounds[0])
+    p_hi = min(o.p_max, problem.p_bounds[1])
+    eng = _Engine(problem, disc, o, T0, problem.p_bounds[0], problem.p_bounds[1], T_max,
+                  t_start + float(max_wall_s))
+    zeros = np.zeros((N * m + 1, n))
+
+    # ---- first point
+    try:
+        if hopf_start:
+            q = np.asarray(from_hopf.eigvec, complex) / xs
+            psi = np.real(q[None, :] * np.exp(2j * np.pi * t_nodes)[:, None])       # (Nm+1, n)
+            uH = np.repeat((np.asarray(from_hopf.x, float) / xs)[None, :], t_nodes.size, axis=0)
+            psi, _, _ = eng.normalize(tau0, psi, 0.0, 0.0)
+            k = problem.measure
+            amp_psi = float(np.max(np.abs(psi[:, k]))) or 1.0
+            eps = (2.0 if amplitude0 is None else amplitude0 / xs[k]) / amp_psi
+            Up = uH + eps * psi
+            dref = derivative_at_collocation_points(Up, eng.sch, np.diff(tau0))
+            U, T, p, it, FAP = eng.correct(tau0, Up, T0, p0, dref,
+                                           tangent=(psi, 0.0, 0.0, Up, T0, p0))
+            first = eng.finish(tau0, U, T, p, FAP, (psi, 0.0, 0.0), it)
+        else:
+            if isinstance(orbit, CollocationOrbit):
+                U0 = evaluate_piecewise(orbit.tau, orbit.nodes, orbit.ncol, t_nodes) / xs
+            else:
+                U0 = _orbit_from_integration(problem, x0, T0, p0, tau0, m)
+            dref = derivative_at_collocation_points(U0, eng.sch, np.diff(tau0))
+            U, T, p, it, FAP = eng.correct(tau0, U0, T0, p0, dref, p_fixed=p0)
+            # tangent from the natural system's null direction: the row (0, 0, 1)
+            # defines a tangent with dp = 1 (not at a fold)
+            first = eng.finish(tau0, U, T, p, FAP, (zeros, 0.0, 1.0 / eng.th_p), it)
+            if first.tp * direction < 0:
+                first.tU, first.tT, first.tp = -first.tU, -first.tT, -first.tp
+        if disc.adapt_every:
+            first = eng.adapt(first)
+    except _Fail as exc:
+        raise ContinuationError(f"continue_cycles: the first orbit did not converge at "
+                                f"{problem.param_name} = {p0:g} ({exc})") from None
+    except BudgetExhausted:
+        raise ContinuationError(f"continue_cycles: wall-time budget max_wall_s = {max_wall_s:g} s "
+                                "exhausted before the first orbit converged") from None
+
+    tests = {"LPC": lambda pt: float(pt.tp), "PD": _pd_test, "NS": _ns_test,
+             "BPC": lambda pt: pt.det}
+    p_of = lambda pt: float(pt.p)  # noqa: E731
+    amp = lambda pt: 0.5 * (pt.xmax - pt.xmin) / xs[problem.measure]  # noqa: E731
+    pts = [first]
+    special = []
+    ds = o.ds
+    reason = f"max_steps = {o.max_steps} reached (budget): partial branch"
+    cos_turn = np.cos(np.deg2rad(60.0))
+    bar = _progress(progress, o.max_steps, problem.param_name)
+    try:
+        steps = 0
+        while steps < o.max_steps:
+            cur = pts[-1]
+            try:
+                new = eng.step(cur, ds)
+                turn = eng.ip(cur.tau, cur.tU, cur.tT, cur.tp, new.tU, new.tT, new.tp)
+                if turn < cos_turn and ds > o.ds_min * 1.01:
+                    raise _Fail("tangent turned too much")
+            except (_Fail, np.linalg.LinAlgError) as exc:
+                ds *= 0.5
+                if ds < o.ds_min:
+                    reason = f"step size below ds_min ({exc})"
+                    break
+                continue
+            steps += 1
+            if not (p_lo < new.p < p_hi):
+                reason = "parameter bound"
+                break
+            if eng.signed_amplitude(new, cur) < 0:
+                # the orbit flipped through zero amplitude: the branch ended at a
+                # Hopf point of the equilibria (p - p_H ∝ ε² along the branch)
+                end, hp = eng.hopf_end(cur, new, ds)
+                special.append(("H", hp, len(pts) - 1))
+                if end is not None:
+                    pts.append(end)
+                reason = "amplitude -> 0: Hopf point reached"
+                break
+            if o.detect:
+                found = _detect(tests, cur, new, len(pts) - 1, lambda d: eng.step(cur, d), ds,
+                                p_of, o.refine_tol)
+                for label, pt, idx in found:
+                    if label == "NS" and not np.any((np.abs(pt.mult.imag) > 1e-8)
+                                                    & (np.abs(np.abs(pt.mult) - 1) < 1e-2)):
+                        continue     # a real pair with μ_i μ_j = 1 (neutral saddle), not NS
+                    special.append((label, pt, idx))
+            pts.append(new)
+            bar.update(1)
+            bar.set_postfix_str(f"{problem.param_name}={new.p:.5g} amp={amp(new):.4g} ds={ds:.3g}",
+                                refresh=False)
+            if amp(new) < o.amplitude_stop and amp(new) < amp(cur):
+                reason = "amplitude below amplitude_stop: Hopf point reached"
+                break
+            if new.T > T_max:
+                reason = f"period bound period_max_s = {T_max:g} s"
+                break
+            if disc.adapt_every and steps % disc.adapt_every == 0:
+                try:
+                    pts[-1] = eng.adapt(new)
+                except _Fail:
+                    pass
+            if new.iters <= 3:
+                ds = min(ds * 1.5, o.ds_max)
+            elif new.iters > 5:
+                ds = max(ds * 0.6, o.ds_min)
+    except BudgetExhausted:
+        reason = (f"wall-time budget max_wall_s = {max_wall_s:g} s exhausted after {len(pts)} points "
+                  f"({problem.param_name} = {pts[-1].p:.6g}): partial branch")
+    finally:
+        bar.close()
+    if reason.endswith("partial branch"):
+        warnings.warn(f"continue_cycles: {reason}", RuntimeWarning, stacklevel=2)
+    return _branch(problem, eng, pts, special, reason, time.perf_counter() - t_start)
+
+
+def _detect(tests, cur, new, idx, step, ds, p_of, tol):
+    out = []
+    lp_here = False
+    for label, fn in tests.items():
+        g0, g1 = fn(cur), fn(new)
+        if not (np.isfinite(g0) and np.isfinite(g1)) or g0 == 0 or np.sign(g0) == np.sign(g1):
+            continue
+        if label == "LPC":
+            lp_here = True
+        if label == "BPC" and lp_here:
+            continue
+        try:
+            pt = _secant_refine(step, g0, g1, ds, fn, p_of, tol)
+        except (_Fail, np.linalg.LinAlgError, ValueError):
+            pt = new
+        out.append((label, pt, idx))
+    return out
+
+
+class _NoBar:
+    def update(self, *a):
+        pass
+
+    def set_postfix_str(self, *a, **k):
+        pass
+
+    def close(self):
+        pass
+
+
+def _progress(on, total, name):
+    if not on:
+        return _NoBar()
+    from tqdm import tqdm
+    return tqdm(total=total, desc=f"cycles in {name} (collocation)", unit="pt", leave=False)
+
+
+def _branch(problem, eng, pts, special, reason, wall):
+    xs = problem.x_scale
+    orbits = [CollocationOrbit(tau=pt.tau, nodes=pt.U * xs, period_s=pt.T, param=pt.p, ncol=eng.m)
+              for pt in pts]
+    sp_objs = [SpecialPoint(label=lab, param=pt.p, measure=pt.xmax, period_s=pt.T, index=idx,
+                            x=pt.U[0] * xs, values=pt.mult) for lab, pt, idx in special]
+    s = [0.0]
+    for a, b in zip(pts[:-1], pts[1:]):
+        Ub = evaluate_piecewise(b.tau, b.U, eng.m, node_times(a.tau, eng.m)) if b.tau is not a.tau else b.U
+        d = eng.ip(a.tau, Ub - a.U, b.T - a.T, b.p - a.p, Ub - a.U, b.T - a.T, b.p - a.p)
+        s.append(s[-1] + np.sqrt(max(d, 0.0)))
+    br = Branch(kind="cycle", param_name=problem.param_name, param=np.array([pt.p for pt in pts]),
+                measure=np.array([pt.xmax for pt in pts]),
+                measure_min=np.array([pt.xmin for pt in pts]),
+                amplitude=np.array([0.5 * (pt.xmax - pt.xmin) for pt in pts]),
+                stable=np.array([bool(np.all(np.abs(pt.mult) < 1.0)) for pt in pts]),
+                values=[pt.mult for pt in pts], states=np.array([pt.U[0] * xs for pt in pts]),
+                period_s=np.array([pt.T for pt in pts]),
+                trivial_multiplier=np.array([complex(pt.trivial).real for pt in pts]),
+                arclength=np.array(s), points=sp_objs,
+                measure_name=f"max/min {problem.measure_name}", stop_reason=reason)
+    br.orbits = orbits
+    br.stats = {"wall_s": wall, "rhs_jacobian_calls": eng.ev.calls, "linear_solves": eng.solves,
+                "ntst": eng.N, "ncol": eng.m}
+    return br
