@@ -61,22 +61,20 @@ def lagrange_basis(m: int, s):
     """ℓ_i(s) and ℓ_i'(s) (shape (len(s), m + 1)) of the nodes σ_i = i/m."""
     s = np.atleast_1d(np.asarray(s, float))
     nodes = np.arange(m + 1) / m
-    V = np.ones((s.size, m + 1))
-    dV = np.zeros((s.size, m + 1))
+    d = s[:, None] - nodes[None, :]                       # (K, m+1)
+    den = np.array([np.prod([nodes[i] - nodes[q] for q in range(m + 1) if q != i])
+                    for i in range(m + 1)])
+    V = np.empty((s.size, m + 1))
+    dV = np.empty((s.size, m + 1))
     for i in range(m + 1):
-        others = [q for q in range(m + 1) if q != i]
-        den = np.prod([nodes[i] - nodes[q] for q in others])
-        for q in others:
-            V[:, i] *= (s - nodes[q])
-        for a in others:
-            term = np.ones_like(s)
-            for q in others:
-                if q != a:
-                    term = term * (s - nodes[q])
-            dV[:, i] += term
-        V[:, i] /= den
-        dV[:, i] /= den
-    return V, dV
+        others = np.delete(d, i, axis=1)                  # (K, m) factors s − σ_q, q ≠ i
+        V[:, i] = np.prod(others, axis=1)
+        # derivative of the product: Σ_a Π_{q≠a} (s − σ_q)
+        acc = np.zeros(s.size)
+        for a in range(m):
+            acc += np.prod(np.delete(others, a, axis=1), axis=1)
+        dV[:, i] = acc
+    return V / den, dV / den
 
 
 @dataclass(frozen=True)
@@ -186,15 +184,20 @@ def _eliminate(W, first, ncols_elim, col0, nrows, B, sign_logdet):
         if piv < 0.0:
             sign_logdet[0] = -sign_logdet[0]
         sign_logdet[1] += np.log(abs(piv))
+        # the pivot row is zero in the columns col0 … col−1 eliminated before
         for r in range(r0 + 1, first + nrows):
             f = W[r, col] / piv
             if f != 0.0:
-                for q in range(wc):
+                for q in range(col0):
+                    W[r, q] -= f * W[r0, q]
+                for q in range(col, wc):
                     W[r, q] -= f * W[r0, q]
         for b in range(B.shape[0]):
             f = B[b, col] / piv
             if f != 0.0:
-                for q in range(wc):
+                for q in range(col0):
+                    B[b, q] -= f * W[r0, q]
+                for q in range(col, wc):
                     B[b, q] -= f * W[r0, q]
     return True
 

@@ -17,7 +17,8 @@ periodicity; phase (reference: the previous orbit); τ·(y − y_pred) = 0] with
 the weighted inner product ⟨y, y'⟩ = ∫u·u' dτ + T T'/T_s² + p p'/p_s²; the
 tangent of the new point solves [J; phase(self); τ_oldᵀ] τ = e.  Step control:
 Δs grows ×1.5 after ≤ 3 Newton iterations and shrinks after many, halves on
-failure or when the tangent turns by more than ``max_turn_deg``; a Newton
+failure, when the corrector lands farther than 0.3 Δs from the predictor or
+the tangent turns by more than 30° (no jumps to another part of the branch); a Newton
 iterate outside the parameter or period bounds fails the step.
 
 Floquet multipliers: eigenvalues of the discrete monodromy M = −F⁻¹E of the
@@ -34,19 +35,24 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from mtb_mbs.stability.branch import Branch, SpecialPoint
-from mtb_mbs.stability.collocation import (at_collocation_points, derivative_at_collocation_points,
-                                           evaluate_piecewise, lagrange_basis, node_times, scheme,
-                                           solve_bordered, collocation_residual)
+from mtb_mbs.stability.collocation import (collocation_residual, evaluate_piecewise, lagrange_basis,
+                                           node_times, scheme, solve_bordered)
 from mtb_mbs.stability.continuation import (ContinuationError, ContinuationOptions,
                                             ContinuationProblem, _NoConvergence, _secant_refine,
                                             _split_multipliers)
-from mtb_mbs.stability.mesh import error_estimate, remesh
+from mtb_mbs.stability.mesh import remesh
+
+
+#: step acceptance: corrector distance from the predictor (units of Δs) and
+#: angle between consecutive tangents
+MAX_CORR = 0.3
+MAX_TURN_DEG = 30.0
 
 
 class BudgetExhausted(RuntimeError):
@@ -117,7 +123,8 @@ class _Evaluator:
         self.xs = problem.x_scale
         self.n = problem.n
         self.batch = getattr(problem, "batch_jacobian", None)
-        self.calls = 0
+        self.calls = 0          # evaluations of f with ∂f/∂x, ∂f/∂p
+        self.f_calls = 0        # evaluations of f alone
 
     def _rhs(self, X, p):
         pb = self.pb
@@ -127,7 +134,7 @@ class _Evaluator:
                                 for i in range(X.shape[1])])
 
     def f(self, Us, p):
-        self.calls += 1
+        self.f_calls += 1
         X = (Us * self.xs).T
         return (self._rhs(X, p) / self.xs[:, None]).T
 
@@ -167,22 +174,47 @@ class _Evaluator:
 # ---------------------------------------------------------------------------
 # points of the branch
 # ---------------------------------------------------------------------------
+class _Mesh:
+    """A mesh τ (N+1,) with its widths, Gauss-point quadrature weights h_j w_k
+    (N m,) and node index (N, m+1); shared by the points computed on it."""
+
+    def __init__(self, tau, sch):
+        self.tau = np.asarray(tau, float)
+        self.h = np.ascontiguousarray(np.diff(self.tau))
+        self.N = self.h.size
+        self.wq = (self.h[:, None] * sch.w[None, :]).reshape(-1, 1)
+        self.idx = np.arange(self.N)[:, None] * sch.m + np.arange(sch.m + 1)[None, :]
+        self.sch = sch
+
+    def at_gauss(self, U):
+        """Values at the Gauss points (N m, n)."""
+        return np.matmul(self.sch.L, U[self.idx]).reshape(-1, U.shape[1])
+
+    def d_at_gauss(self, U):
+        """du/dτ at the Gauss points (N m, n)."""
+        return (np.matmul(self.sch.D, U[self.idx]) / self.h[:, None, None]).reshape(-1, U.shape[1])
+
+
 @dataclass
 class _Pt:
-    tau: np.ndarray          # mesh (N+1,)
+    mesh: _Mesh
     U: np.ndarray            # nodes, scaled (Nm+1, n)
     T: float
     p: float
-    tU: np.ndarray | None = None     # tangent
+    tU: np.ndarray | None = None     # unit tangent
     tT: float = 0.0
     tp: float = 0.0
     mult: np.ndarray | None = None
     trivial: complex = 1.0
-    det: float = 1.0         # sign of det of the bordered Jacobian (tangent system)
+    det: float = 1.0         # sign of det of the bordered Jacobian
     iters: int = 0
     xmax: float = np.nan
     xmin: float = np.nan
-    err: float = np.nan
+    corr: float = 0.0        # corrector distance from the predictor / Δs
+
+    @property
+    def tau(self):
+        return self.mesh.tau
 
 
 class _Engine:
@@ -206,47 +238,43 @@ class _Engine:
         self.deadline = deadline
         self.solves = 0
         # dense sampling of each interval for max/min of the measured state
-        s = np.linspace(0.0, 1.0, 2 * self.m + 1)
-        self._Vs = lagrange_basis(self.m, s)[0]
+        self._Vs = lagrange_basis(self.m, np.linspace(0.0, 1.0, 2 * self.m + 1))[0]
         self._d0 = lagrange_basis(self.m, [0.0])[1][0]
 
-    # -- inner products ---------------------------------------------------------
-    def _gauss_weights(self, tau):
-        h = np.diff(tau)
-        return (h[:, None] * self.sch.w[None, :]).ravel()           # (N m,)
+    def mesh(self, tau) -> _Mesh:
+        return _Mesh(tau, self.sch)
 
-    def ip(self, tau, Ua, Ta, pa, Ub, Tb, pb):
-        Xa = at_collocation_points(Ua, self.sch)
-        Xb = at_collocation_points(Ub, self.sch)
-        return float(np.sum(self._gauss_weights(tau)[:, None] * Xa * Xb)
+    # -- inner products ---------------------------------------------------------
+    def ip(self, mesh, Ua, Ta, pa, Ub, Tb, pb):
+        """⟨(u, T, p), (u', T', p')⟩ = ∫ u·u' dτ + θ_T T T' + θ_p p p'."""
+        return float(np.sum(mesh.wq * mesh.at_gauss(Ua) * mesh.at_gauss(Ub))
                      + self.th_T * Ta * Tb + self.th_p * pa * pb)
 
-    def normalize(self, tau, tU, tT, tp):
-        nn = np.sqrt(self.ip(tau, tU, tT, tp, tU, tT, tp))
+    def normalize(self, mesh, tU, tT, tp):
+        nn = np.sqrt(self.ip(mesh, tU, tT, tp, tU, tT, tp))
         return tU / nn, tT / nn, tp / nn
 
     # -- linear algebra -----------------------------------------------------------
-    def _border(self, tau, dref, tX, tT, tp, natural):
-        """bord_c (2, N m, n), bord_w (2, 2): phase row (reference derivative
-        dref at the Gauss points) and the arclength row (tangent tX at the
-        Gauss points) or, if natural, the row δp."""
-        N, m = tau.size - 1, self.m
-        wq = self._gauss_weights(tau)[:, None]
-        bc = np.zeros((2, N * m, self.n))
+    def _border(self, mesh, dref, tX, tT, tp):
+        """bord_c (2, N m, n), bord_w (2, 2): the phase row ∫ δu·u̇_ref (dref:
+        u̇_ref at the Gauss points) and the arclength row ⟨δy, τ⟩ (tX: the
+        tangent's state at the Gauss points), or, with tX None, the row δp."""
+        bc = np.empty((2, dref.shape[0], self.n))
         bw = np.zeros((2, 2))
-        bc[0] = wq * dref
-        if natural:
+        bc[0] = mesh.wq * dref
+        if tX is None:
+            bc[1] = 0.0
             bw[1, 1] = 1.0
         else:
-            bc[1] = wq * tX
+            bc[1] = mesh.wq * tX
             bw[1] = (self.th_T * tT, self.th_p * tp)
         return bc, bw
 
-    def _solve(self, tau, T, FAP, bc, bw, rhs):
+    def _solve(self, mesh, T, FAP, bc, bw, rhs):
         F, A, Fp = FAP
         self.solves += 1
-        ok, y, E, Fm, sign, logdet = solve_bordered(np.diff(tau), float(T), F, A, Fp, self.sch.L,
-                                                     self.sch.D, bc, bw, np.ascontiguousarray(rhs))
+        ok, y, E, Fm, sign, logdet = solve_bordered(mesh.h, float(T), F, A, Fp, self.sch.L,
+                                                     self.sch.D, bc, bw, rhs)
         if not ok or not np.all(np.isfinite(y)):
             raise _Fail("singular collocation system")
         return y, E, Fm, sign
@@ -256,42 +284,47 @@ class _Engine:
             raise BudgetExhausted
 
     # -- Newton ---------------------------------------------------------------------
-    def correct(self, tau, U, T, p, dref, tangent=None, p_fixed=None):
-        """Newton on the collocation system with the phase condition w.r.t.
-        dref and either the arclength condition (tangent = (tU, tT, tp, U_p,
-        T_p, p_p)) or p = p_fixed.  Returns (U, T, p, iterations, last FAP)."""
+    def correct(self, mesh, U, T, p, dref, tangent=None, p_fixed=None):
+        """Newton on [collocation; periodicity; phase w.r.t. dref; arclength
+        (tangent = (tU, tT, tp, U_p, T_p, p_p)) or p = p_fixed].  Every solve
+        also carries the right-hand side e_last, whose solution is the curve's
+        tangent (arclength) for the point.  Converged when the Newton step, or
+        its quadratic-convergence extrapolation |δ_k|³/|δ_{k-1}|², is below
+        newton_tol (and the step below 1e3·newton_tol, so that the last
+        Jacobian, which gives tangent and multipliers, is that close to the
+        solution).  Returns (U, T, p, it, (y_tangent, E, Fm, sign))."""
         o = self.o
         sch = self.sch
-        n = self.n
-        h = np.diff(tau)
         natural = tangent is None
         if natural:
-            bc, bw = self._border(tau, dref, None, 0.0, 0.0, True)
+            bc, bw = self._border(mesh, dref, None, 0.0, 0.0)
         else:
             tU, tT, tp, Up, Tp, pp = tangent
-            tX = at_collocation_points(tU, sch)
-            bc, bw = self._border(tau, dref, tX, tT, tp, False)
-            wq = self._gauss_weights(tau)[:, None]
-            Xp = at_collocation_points(Up, sch)
+            tX = mesh.at_gauss(tU)
+            bc, bw = self._border(mesh, dref, tX, tT, tp)
+            Xp = mesh.at_gauss(Up)
         U = U.copy()
+        nr = U.size + 2
+        rhs = np.zeros((nr, 2))
+        rhs[-1, 1] = 1.0
         step_old = np.inf
         for it in range(1, o.max_newton_iter + 1):
             self.check_budget()
-            Xc = at_collocation_points(U, sch)
+            Xc = mesh.at_gauss(U)
             FAP = self.ev.f_jac(Xc, p)
-            R = collocation_residual(U, h, T, FAP[0], sch.D)
-            r_per = U[-1] - U[0]
-            r_ph = float(np.sum(bc[0] * Xc))
+            R = collocation_residual(U, mesh.h, T, FAP[0], sch.D)
+            rhs[:R.size, 0] = R.ravel()
+            rhs[-2 - self.n:-2, 0] = U[-1] - U[0]
+            rhs[-2, 0] = float(np.sum(bc[0] * Xc))
             if natural:
-                r_arc = p - p_fixed
+                rhs[-1, 0] = p - p_fixed
             else:
-                r_arc = float(np.sum(wq * (Xc - Xp) * tX) + self.th_T * (T - Tp) * tT
-                              + self.th_p * (p - pp) * tp)
-            rhs = -np.concatenate([R.ravel(), r_per, [r_ph, r_arc]])[:, None]
-            y, _, _, _ = self._solve(tau, T, FAP, bc, bw, rhs)
-            y = y[:, 0]
-            dU = y[:-2].reshape(U.shape)
-            dT, dp = y[-2], y[-1]
+                rhs[-1, 0] = float(np.sum(mesh.wq * (Xc - Xp) * tX) + self.th_T * (T - Tp) * tT
+                                   + self.th_p * (p - pp) * tp)
+            rhs[:, 0] *= -1.0
+            y, E, Fm, sign = self._solve(mesh, T, FAP, bc, bw, rhs)
+            dU = y[:-2, 0].reshape(U.shape)
+            dT, dp = y[-2, 0], y[-1, 0]
             U = U + dU
             T = T + dT
             p = p + dp
@@ -300,47 +333,38 @@ class _Engine:
                 raise _Fail("Newton diverged")
             if not (0.0 < T < self.T_max) or not (self.p_lo < p < self.p_hi):
                 raise _Fail("Newton iterate outside the bounds")
-            if step < o.newton_tol:
-                return U, T, p, it, FAP
+            if step < o.newton_tol or (it >= 2 and step < 1e3 * o.newton_tol
+                                       and step ** 3 < o.newton_tol * step_old ** 2):
+                return U, T, p, it, (y[:, 1], E, Fm, sign)
             if it >= 3 and step > 0.5 * step_old:
                 raise _Fail("Newton does not contract")
             step_old = step
         raise _Fail("Newton: max_newton_iter reached")
 
-    def finish(self, tau, U, T, p, FAP, t_old, iters):
-        """Tangent (oriented along t_old), determinant sign, multipliers and
-        measures of a converged point (FAP: f, ∂f/∂x, ∂f/∂p at its Gauss points)."""
-        sch = self.sch
-        h = np.diff(tau)
-        dself = derivative_at_collocation_points(U, sch, h)
+    def make_point(self, mesh, U, T, p, lin, t_old, iters):
+        """Point with its unit tangent (from the last Newton matrix, oriented
+        along t_old), determinant sign, multipliers and measures."""
+        yt, E, Fm, sign = lin
+        tU, tT, tp = self.normalize(mesh, yt[:-2].reshape(U.shape), yt[-2], yt[-1])
         tUo, tTo, tpo = t_old
-        tXo = at_collocation_points(tUo, sch)
-        bc, bw = self._border(tau, dself, tXo, tTo, tpo, False)
-        size = U.size + 2
-        rhs = np.zeros((size, 1)); rhs[-1, 0] = 1.0
-        y, E, Fm, sign = self._solve(tau, T, FAP, bc, bw, rhs)
-        y = y[:, 0]
-        tU, tT, tp = self.normalize(tau, y[:-2].reshape(U.shape), y[-2], y[-1])
-        if self.ip(tau, tU, tT, tp, tUo, tTo, tpo) < 0:
+        if self.ip(mesh, tU, tT, tp, tUo, tTo, tpo) < 0:
             tU, tT, tp = -tU, -tT, -tp
-        pt = _Pt(tau=tau, U=U, T=T, p=p, tU=tU, tT=tT, tp=tp, det=float(sign), iters=iters)
-        self.multipliers(pt, E, Fm, h)
+        pt = _Pt(mesh=mesh, U=U, T=T, p=p, tU=tU, tT=tT, tp=tp, det=float(sign), iters=iters)
+        self.multipliers(pt, E, Fm)
         self.measures(pt)
         return pt
 
-    def multipliers(self, pt, E, Fm, h):
+    def multipliers(self, pt, E, Fm):
         try:
             M = -np.linalg.solve(Fm, E)
         except np.linalg.LinAlgError:
             raise _Fail("singular monodromy block") from None
-        f0 = (self._d0 @ pt.U[:self.m + 1]) / h[0]                  # u'(0) ∝ f(x(0))
+        f0 = (self._d0 @ pt.U[:self.m + 1]) / pt.mesh.h[0]          # u'(0) ∝ f(x(0))
         pt.trivial, pt.mult = _split_multipliers(M, f0)
 
     def measures(self, pt):
         k = self.pb.measure
-        N, m = pt.tau.size - 1, self.m
-        blocks = pt.U[np.arange(N)[:, None] * m + np.arange(m + 1)[None, :], k]   # (N, m+1)
-        vals = blocks @ self._Vs.T
+        vals = pt.U[pt.mesh.idx, k] @ self._Vs.T                      # (N, 2m+1) samples
         xs = self.pb.x_scale[k]
         pt.xmax = float(vals.max() * xs)
         pt.xmin = float(vals.min() * xs)
@@ -352,13 +376,13 @@ class _Engine:
         branch has passed through zero amplitude (the orbit is the mirrored one)."""
         a = pt.U - pt.U.mean(axis=0)
         b = ref.U - ref.U.mean(axis=0)
-        nb = np.sqrt(self.ip(ref.tau, b, 0.0, 0.0, b, 0.0, 0.0)) or 1.0
-        return self.ip(ref.tau, a, 0.0, 0.0, b, 0.0, 0.0) / nb
+        nb = np.sqrt(self.ip(ref.mesh, b, 0.0, 0.0, b, 0.0, 0.0)) or 1.0
+        return self.ip(ref.mesh, a, 0.0, 0.0, b, 0.0, 0.0) / nb
 
     def hopf_end(self, cur, new, ds):
         """The step cur -> new crossed zero amplitude.  Secant iteration on the
         step length for a point of vanishing signed amplitude (below
-        amplitude_stop); the Hopf point from p = p_H + c ε², T = T_H + d ε²
+        amplitude_stop/2); the Hopf point from p = p_H + c ε², T = T_H + d ε²
         through the two bracketing orbits.  Returns (end point or None, H point)."""
         g0, g1 = self.signed_amplitude(cur, cur), self.signed_amplitude(new, cur)
         a, b, ga, gb = 0.0, ds, g0, g1
@@ -382,33 +406,60 @@ class _Engine:
             else:
                 b, gb = s, g
                 ga *= 0.5
-        lo, hi = cur, new
-        e0, e1 = g0 ** 2, g1 ** 2
-        pH = (lo.p * e1 - hi.p * e0) / (e1 - e0)
-        TH = (lo.T * e1 - hi.T * e0) / (e1 - e0)
-        hp = _Pt(tau=cur.tau, U=np.repeat(cur.U.mean(axis=0)[None, :], cur.U.shape[0], axis=0),
-                 T=TH, p=pH, mult=(end or cur).mult)
+        return end, self.hopf_point(cur, new, g0, g1)
+
+    def hopf_point(self, pa, pb, ga, gb):
+        """The Hopf point where the branch reaches zero amplitude, from two
+        orbits of (signed or unsigned) amplitudes ga, gb: p = p_H + c ε²,
+        T = T_H + d ε² (normal form), state: the orbits' mean."""
+        e0, e1 = ga ** 2, gb ** 2
+        if e1 == e0:
+            pH, TH = pb.p, pb.T
+        else:
+            pH = (pa.p * e1 - pb.p * e0) / (e1 - e0)
+            TH = (pa.T * e1 - pb.T * e0) / (e1 - e0)
+        ref = pa if abs(ga) < abs(gb) else pb
+        hp = _Pt(mesh=ref.mesh, U=np.repeat(ref.U.mean(axis=0)[None, :], ref.U.shape[0], axis=0),
+                 T=TH, p=pH, mult=ref.mult)
         self.measures(hp)
-        return end, hp
+        return hp
 
     # -- one continuation step ----------------------------------------------------------
     def step(self, cur: _Pt, ds: float) -> _Pt:
         Up = cur.U + ds * cur.tU
         Tp = cur.T + ds * cur.tT
         pp = cur.p + ds * cur.tp
-        dref = derivative_at_collocation_points(cur.U, self.sch, np.diff(cur.tau))
-        U, T, p, it, FAP = self.correct(cur.tau, Up, Tp, pp, dref,
+        dref = cur.mesh.d_at_gauss(cur.U)
+        U, T, p, it, lin = self.correct(cur.mesh, Up, Tp, pp, dref,
                                         tangent=(cur.tU, cur.tT, cur.tp, Up, Tp, pp))
-        return self.finish(cur.tau, U, T, p, FAP, (cur.tU, cur.tT, cur.tp), it)
+        pt = self.make_point(cur.mesh, U, T, p, lin, (cur.tU, cur.tT, cur.tp), it)
+        d = U - Up
+        pt.corr = np.sqrt(max(self.ip(cur.mesh, d, T - Tp, p - pp, d, T - Tp, p - pp), 0.0)) / ds
+        return pt
 
     def adapt(self, pt: _Pt) -> _Pt:
-        """Equidistributed mesh for pt; the point re-corrected on it at fixed p."""
+        """Equidistributed mesh for pt (:func:`mtb_mbs.stability.mesh.remesh`);
+        the interpolated orbit is corrected on the new mesh on the hyperplane
+        through it normal to the (interpolated) tangent."""
         tau, U, (tU,) = remesh(pt.tau, pt.U, self.m, uniform=self.disc.uniform, others=(pt.tU,))
-        dref = derivative_at_collocation_points(U, self.sch, np.diff(tau))
-        U, T, p, it, FAP = self.correct(tau, U, pt.T, pt.p, dref, p_fixed=pt.p)
-        new = self.finish(tau, U, T, p, FAP, (tU, pt.tT, pt.tp), pt.iters)
+        mesh = self.mesh(tau)
+        tU, tT, tp = self.normalize(mesh, tU, pt.tT, pt.tp)
+        dref = mesh.d_at_gauss(U)
+        U, T, p, it, lin = self.correct(mesh, U, pt.T, pt.p, dref,
+                                        tangent=(tU, tT, tp, U, pt.T, pt.p))
+        new = self.make_point(mesh, U, T, p, lin, (tU, tT, tp), pt.iters)
         new.xmax, new.xmin = pt.xmax, pt.xmin
         return new
+
+    def start_natural(self, mesh, U0, T0, p0, direction):
+        """First point from an orbit guess at fixed p (tangent with dp/ds of
+        sign ``direction``)."""
+        dref = mesh.d_at_gauss(U0)
+        U, T, p, it, lin = self.correct(mesh, U0, T0, p0, dref, p_fixed=p0)
+        # the natural system's tangent solution has δp = 1
+        zeros = np.zeros_like(U)
+        pt = self.make_point(mesh, U, T, p, lin, (zeros, 0.0, float(np.sign(direction) or 1.0)), it)
+        return pt
 
 
 # ---------------------------------------------------------------------------
@@ -468,7 +519,7 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
     if not (np.isfinite(max_wall_s) and max_wall_s > 0):
         raise ContinuationError(f"max_wall_s = {max_wall_s!r}: must be finite > 0")
     t_start = time.perf_counter()
-    n, xs = problem.n, problem.x_scale
+    xs = problem.x_scale
     N, m = int(disc.ntst), int(disc.ncol)
     tau0 = np.linspace(0.0, 1.0, N + 1)
     t_nodes = node_times(tau0, m)
@@ -499,35 +550,27 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
     p_hi = min(o.p_max, problem.p_bounds[1])
     eng = _Engine(problem, disc, o, T0, problem.p_bounds[0], problem.p_bounds[1], T_max,
                   t_start + float(max_wall_s))
-    zeros = np.zeros((N * m + 1, n))
-
     # ---- first point
+    mesh0 = eng.mesh(tau0)
     try:
         if hopf_start:
             q = np.asarray(from_hopf.eigvec, complex) / xs
             psi = np.real(q[None, :] * np.exp(2j * np.pi * t_nodes)[:, None])       # (Nm+1, n)
             uH = np.repeat((np.asarray(from_hopf.x, float) / xs)[None, :], t_nodes.size, axis=0)
-            psi, _, _ = eng.normalize(tau0, psi, 0.0, 0.0)
+            psi, _, _ = eng.normalize(mesh0, psi, 0.0, 0.0)
             k = problem.measure
             amp_psi = float(np.max(np.abs(psi[:, k]))) or 1.0
             eps = (2.0 if amplitude0 is None else amplitude0 / xs[k]) / amp_psi
             Up = uH + eps * psi
-            dref = derivative_at_collocation_points(Up, eng.sch, np.diff(tau0))
-            U, T, p, it, FAP = eng.correct(tau0, Up, T0, p0, dref,
+            U, T, p, it, lin = eng.correct(mesh0, Up, T0, p0, mesh0.d_at_gauss(Up),
                                            tangent=(psi, 0.0, 0.0, Up, T0, p0))
-            first = eng.finish(tau0, U, T, p, FAP, (psi, 0.0, 0.0), it)
+            first = eng.make_point(mesh0, U, T, p, lin, (psi, 0.0, 0.0), it)
         else:
             if isinstance(orbit, CollocationOrbit):
                 U0 = evaluate_piecewise(orbit.tau, orbit.nodes, orbit.ncol, t_nodes) / xs
             else:
                 U0 = _orbit_from_integration(problem, x0, T0, p0, tau0, m)
-            dref = derivative_at_collocation_points(U0, eng.sch, np.diff(tau0))
-            U, T, p, it, FAP = eng.correct(tau0, U0, T0, p0, dref, p_fixed=p0)
-            # tangent from the natural system's null direction: the row (0, 0, 1)
-            # defines a tangent with dp = 1 (not at a fold)
-            first = eng.finish(tau0, U, T, p, FAP, (zeros, 0.0, 1.0 / eng.th_p), it)
-            if first.tp * direction < 0:
-                first.tU, first.tT, first.tp = -first.tU, -first.tT, -first.tp
+            first = eng.start_natural(mesh0, U0, T0, p0, direction)
         if disc.adapt_every:
             first = eng.adapt(first)
     except _Fail as exc:
@@ -542,10 +585,11 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
     p_of = lambda pt: float(pt.p)  # noqa: E731
     amp = lambda pt: 0.5 * (pt.xmax - pt.xmin) / xs[problem.measure]  # noqa: E731
     pts = [first]
+    a_max = amp(first)
     special = []
     ds = o.ds
     reason = f"max_steps = {o.max_steps} reached (budget): partial branch"
-    cos_turn = np.cos(np.deg2rad(60.0))
+    cos_turn = np.cos(np.deg2rad(MAX_TURN_DEG))
     bar = _progress(progress, o.max_steps, problem.param_name)
     try:
         steps = 0
@@ -553,9 +597,13 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
             cur = pts[-1]
             try:
                 new = eng.step(cur, ds)
-                turn = eng.ip(cur.tau, cur.tU, cur.tT, cur.tp, new.tU, new.tT, new.tp)
-                if turn < cos_turn and ds > o.ds_min * 1.01:
-                    raise _Fail("tangent turned too much")
+                if ds > o.ds_min * 1.01:
+                    # guards against jumping to another part of the branch: the
+                    # corrector may move at most MAX_CORR·Δs, the tangent turn at most MAX_TURN_DEG
+                    if new.corr > MAX_CORR:
+                        raise _Fail(f"corrector moved {new.corr:.2f}·ds from the predictor")
+                    if eng.ip(cur.mesh, cur.tU, cur.tT, cur.tp, new.tU, new.tT, new.tp) < cos_turn:
+                        raise _Fail(f"tangent turned by more than {MAX_TURN_DEG} degrees")
             except (_Fail, np.linalg.LinAlgError) as exc:
                 ds *= 0.5
                 if ds < o.ds_min:
@@ -575,19 +623,30 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
                     pts.append(end)
                 reason = "amplitude -> 0: Hopf point reached"
                 break
-            if o.detect:
-                found = _detect(tests, cur, new, len(pts) - 1, lambda d: eng.step(cur, d), ds,
-                                p_of, o.refine_tol)
-                for label, pt, idx in found:
-                    if label == "NS" and not np.any((np.abs(pt.mult.imag) > 1e-8)
-                                                    & (np.abs(np.abs(pt.mult) - 1) < 1e-2)):
-                        continue     # a real pair with μ_i μ_j = 1 (neutral saddle), not NS
-                    special.append((label, pt, idx))
+            found = (_detect(tests, cur, new, len(pts) - 1, lambda d: eng.step(cur, d), ds,
+                             p_of, o.refine_tol) if o.detect else [])
+            a_max = max(a_max, amp(new))
+            small = max(10 * o.amplitude_stop, 0.02 * a_max)
+            at_hopf = [(lab, pt, idx) for lab, pt, idx in found
+                       if lab in ("LPC", "BPC") and amp(pt) < small]
+            if at_hopf:
+                # the fold of p(ε) = p_H + c ε² at vanishing amplitude: a Hopf point
+                _, pt, idx = min(at_hopf, key=lambda e: amp(e[1]))
+                pts.append(pt)
+                special.append(("H", eng.hopf_point(cur, pt, amp(cur), amp(pt)), idx))
+                reason = "amplitude -> 0: Hopf point reached"
+                break
+            for label, pt, idx in found:
+                if label == "NS" and not np.any((np.abs(pt.mult.imag) > 1e-8)
+                                                & (np.abs(np.abs(pt.mult) - 1) < 1e-2)):
+                    continue     # a real pair with μ_i μ_j = 1 (neutral saddle), not NS
+                special.append((label, pt, idx))
             pts.append(new)
             bar.update(1)
             bar.set_postfix_str(f"{problem.param_name}={new.p:.5g} amp={amp(new):.4g} ds={ds:.3g}",
                                 refresh=False)
             if amp(new) < o.amplitude_stop and amp(new) < amp(cur):
+                special.append(("H", eng.hopf_point(cur, new, amp(cur), amp(new)), len(pts) - 2))
                 reason = "amplitude below amplitude_stop: Hopf point reached"
                 break
             if new.T > T_max:
@@ -657,8 +716,8 @@ def _branch(problem, eng, pts, special, reason, wall):
                             x=pt.U[0] * xs, values=pt.mult) for lab, pt, idx in special]
     s = [0.0]
     for a, b in zip(pts[:-1], pts[1:]):
-        Ub = evaluate_piecewise(b.tau, b.U, eng.m, node_times(a.tau, eng.m)) if b.tau is not a.tau else b.U
-        d = eng.ip(a.tau, Ub - a.U, b.T - a.T, b.p - a.p, Ub - a.U, b.T - a.T, b.p - a.p)
+        Ub = b.U if b.mesh is a.mesh else evaluate_piecewise(b.tau, b.U, eng.m, node_times(a.tau, eng.m))
+        d = eng.ip(a.mesh, Ub - a.U, b.T - a.T, b.p - a.p, Ub - a.U, b.T - a.T, b.p - a.p)
         s.append(s[-1] + np.sqrt(max(d, 0.0)))
     br = Branch(kind="cycle", param_name=problem.param_name, param=np.array([pt.p for pt in pts]),
                 measure=np.array([pt.xmax for pt in pts]),
@@ -671,6 +730,7 @@ def _branch(problem, eng, pts, special, reason, wall):
                 arclength=np.array(s), points=sp_objs,
                 measure_name=f"max/min {problem.measure_name}", stop_reason=reason)
     br.orbits = orbits
-    br.stats = {"wall_s": wall, "rhs_jacobian_calls": eng.ev.calls, "linear_solves": eng.solves,
+    br.stats = {"wall_s": wall, "rhs_jacobian_calls": eng.ev.calls, "rhs_calls": eng.ev.f_calls,
+                "linear_solves": eng.solves,
                 "ntst": eng.N, "ncol": eng.m}
     return br
