@@ -107,7 +107,7 @@ def test_natural_parameter_continuation_stops_at_the_fold():
     o = ContinuationOptions(ds=0.05, ds_max=0.3, p_min=-0.5, p_max=0.3, max_steps=60,
                             corrector="natural")
     cb = continue_cycles(pb, options=o, from_hopf=H, amplitude0=0.05)
-    assert cb.stop_reason == "step size below ds_min"
+    assert cb.stop_reason.startswith("step size below ds_min")
     assert -0.25 <= cb.param.min() < -0.24 and np.all(np.diff(cb.param) < 0)
     np.testing.assert_allclose(cb.amplitude ** 2, 0.5 * (1 - np.sqrt(1 + 4 * cb.param)), rtol=1e-5)
 

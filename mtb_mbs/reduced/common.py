@@ -26,6 +26,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from electromagnetics._jit import njit
 from geometry.frame_fe import pivot_transform
 from geometry.modal import mode_pivots
 
@@ -277,6 +278,31 @@ class QuarterModel(SteadyStateCache):
         out = np.stack([X[1], acc, ev.phidot])
         return out.reshape(x.shape)
 
+    def rhs_jacobian_batch(self, X, v_v, u_B=None):
+        """(ẋ (3, K), A (K, 3, 3), ∂ẋ/∂v_v (3, K)) for K states X (3, K): the
+        Jacobians A = ∂ẋ/∂x exact, from ``model.core.rates_and_jacobian`` (rows of
+        the quarter circuit are independent; evaluated in chunks of CHUNK rows),
+        mapped by q = t α, q̇ = t α̇ (:func:`_quarter_jacobian_rows`)."""
+        X = np.ascontiguousarray(np.asarray(X, dtype=float).reshape(3, -1))
+        K = X.shape[1]
+        u = self.u_B0_V if u_B is None else float(u_B)
+        t = np.ascontiguousarray(self.t, dtype=float)
+        F = np.empty((3, K))
+        A = np.zeros((K, 3, 3))
+        Fv = np.zeros((3, K))
+        c = self.CHUNK
+        for a in range(0, K, c):
+            b = min(a + c, K)
+            q = X[0, a:b, None] * t[None, :]
+            qd = X[1, a:b, None] * t[None, :]
+            Q, phidot, J = mc.rates_and_jacobian(self.core, q, qd, np.ascontiguousarray(X[2, a:b]),
+                                                 float(v_v), u)
+            _quarter_jacobian_rows(J, Q, phidot, t, X, a, self.c_T, self.d_T, self.I_P, F, A, Fv)
+        return F, A, Fv
+
+    #: rows per call of rates_and_jacobian in rhs_jacobian_batch (its J is dense in the rows)
+    CHUNK = 32
+
     def steady_state(self, v_v, x_guess=None):
         """Quasi-steady state (α0, 0, φ0) at v_v (Newton, MODEL §7)."""
         v = check_velocity(v_v)
@@ -313,3 +339,43 @@ class QuarterModel(SteadyStateCache):
                 "c_T_Nm_per_rad": m.c_T_Nm_per_rad, "d_T_Nms_per_rad": self.d_T,
                 "k_mag_Nm_per_rad": m.k_mag_Nm_per_rad, "f_mode_hz": m.f_mode_hz,
                 "zeta": m.zeta, "friction": self.params.friction.characteristic}
+
+
+@njit
+def _quarter_jacobian_rows(J, Q, phidot, t, X, a, c_T, d_T, I_P, F, A, Fv):
+    """Quarter-model rates and Jacobian rows a … a+m−1 from the core's (Q, φ̇, J) of m
+    independent rows (J (4m, 7m+2), columns q, q̇, φ, v_v, u_B): q = t α, q̇ = t α̇,
+    α̈ = (tᵀQ − c_T α − d_T α̇)/I_P, so ∂α̈/∂(α, α̇, φ, v) = (tᵀQ_q t − c_T, tᵀQ_q̇ t − d_T,
+    tᵀQ_φ, tᵀQ_v)/I_P and ∂φ̇/∂(α, α̇, φ, v) = (φ̇_q t, φ̇_q̇ t, φ̇_φ, φ̇_v)."""
+    m = phidot.shape[0]
+    for j in range(m):
+        k = a + j
+        M = 0.0
+        for i in range(3):
+            M += t[i] * Q[j, i]
+        F[0, k] = X[1, k]
+        F[1, k] = (M - c_T * X[0, k] - d_T * X[1, k]) / I_P
+        F[2, k] = phidot[j]
+        a_q = 0.0
+        a_qd = 0.0
+        a_phi = 0.0
+        a_v = 0.0
+        p_q = 0.0
+        p_qd = 0.0
+        for i in range(3):
+            p_q += J[3 * m + j, 3 * j + i] * t[i]
+            p_qd += J[3 * m + j, 3 * m + 3 * j + i] * t[i]
+            a_phi += t[i] * J[3 * j + i, 6 * m + j]
+            a_v += t[i] * J[3 * j + i, 7 * m]
+            for l in range(3):
+                a_q += t[i] * J[3 * j + i, 3 * j + l] * t[l]
+                a_qd += t[i] * J[3 * j + i, 3 * m + 3 * j + l] * t[l]
+        A[k, 0, 1] = 1.0
+        A[k, 1, 0] = (a_q - c_T) / I_P
+        A[k, 1, 1] = (a_qd - d_T) / I_P
+        A[k, 1, 2] = a_phi / I_P
+        A[k, 2, 0] = p_q
+        A[k, 2, 1] = p_qd
+        A[k, 2, 2] = J[3 * m + j, 6 * m + j]
+        Fv[1, k] = a_v / I_P
+        Fv[2, k] = J[3 * m + j, 7 * m]

@@ -54,6 +54,10 @@ class SpecialPoint:
         return d
 
 
+def _jsonable(v):
+    return v if isinstance(v, (str, bool, int)) else _f(v)
+
+
 def _f(x):
     x = float(x)
     return x if np.isfinite(x) else None
@@ -78,6 +82,14 @@ class Branch:
     points: list = field(default_factory=list)    # SpecialPoint list, ordered along the branch
     measure_name: str = ""
     stop_reason: str = ""
+    orbits: list | None = None   # cycles (collocation): the orbit of every point (CollocationOrbit)
+    stats: dict = field(default_factory=dict)   # work counters and wall time of the continuation
+
+    @property
+    def complete(self) -> bool:
+        """False when the continuation stopped on its budget (max_steps,
+        max_wall_s): the branch is then a partial one (see stop_reason)."""
+        return "budget" not in self.stop_reason
 
     def __len__(self) -> int:
         return int(np.size(self.param))
@@ -108,7 +120,8 @@ class Branch:
              "period_s": lst(self.period_s), "amplitude": lst(self.amplitude),
              "measure_min": lst(self.measure_min),
              "trivial_multiplier": lst(self.trivial_multiplier),
-             "special_points": self.special_points(), "stop_reason": self.stop_reason}
+             "special_points": self.special_points(), "stop_reason": self.stop_reason,
+             "complete": self.complete, "stats": {k: _jsonable(v) for k, v in self.stats.items()}}
         if self.param_name == "v_v":
             d["v_kmh"] = lst(self.param_kmh)
         return d

@@ -4,6 +4,8 @@ BPC detected; Floquet multipliers from the monodromy matrix); see
 """
 from __future__ import annotations
 
+import time
+import warnings
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -11,9 +13,12 @@ from scipy.integrate import solve_ivp
 
 from mtb_mbs.stability.branch import Branch, SpecialPoint
 from mtb_mbs.stability.continuation.corrector import _NoConvergence, _constraint, _mp_update, _predict
-from mtb_mbs.stability.continuation.detection import _detect, _ns_test, _pd_test
+from mtb_mbs.stability.continuation.detection import _detect, _ns_test, _pd_test, _split_multipliers
 from mtb_mbs.stability.continuation.options import ContinuationOptions
 from mtb_mbs.stability.continuation.problem import ContinuationError, ContinuationProblem
+from mtb_mbs.stability.continuation.cycles_collocation import (BudgetExhausted, Collocation,
+                                                               continue_cycles_collocation,
+                                                               progress_bar)
 
 
 @dataclass
@@ -36,17 +41,36 @@ class _CyclePoint:
 class _Shooting:
     """Flow, monodromy and parameter sensitivity in scaled coordinates."""
 
-    def __init__(self, problem, T_s, o: ContinuationOptions):
+    def __init__(self, problem, T_s, o: ContinuationOptions, bounds=None, T_max=np.inf,
+                 deadline=np.inf):
         self.pb = problem
         self.n = problem.n
         self.xs = problem.x_scale
         self.ps = problem.p_scale
         self.Ts = T_s
         self.o = o
+        self.bounds = problem.p_bounds if bounds is None else bounds
+        self.T_max = T_max
+        self.deadline = deadline
+
+    def check(self, T, p):
+        """Iterates outside the hard bounds fail the step; the wall-time budget
+        (checked at every rhs call of the integrations) ends the continuation."""
+        lo, hi = self.bounds
+        if not (lo < p < hi) or not (0.0 < T < self.T_max):
+            raise _NoConvergence
+        self.budget()
+
+    def budget(self):
+        if time.perf_counter() > self.deadline:
+            raise BudgetExhausted
 
     def flow(self, u0, T, p, dense=False):
         xs = self.xs
-        f = lambda t, u: self.pb.f(u * xs, p) / xs  # noqa: E731
+
+        def f(t, u):
+            self.budget()
+            return self.pb.f(u * xs, p) / xs
         sol = solve_ivp(f, (0.0, T), u0, method=self.o.method, rtol=self.o.rtol,
                         atol=self.o.rtol, dense_output=dense)
         if not sol.success:
@@ -61,6 +85,7 @@ class _Shooting:
         hp = 1e-6 * max(abs(p), ps)
 
         def f(t, y):
+            self.budget()
             u = y[:n]
             x = u * xs
             F, A = pb.f_fx(x, p)
@@ -82,15 +107,14 @@ class _Shooting:
     def residual(self, z, u_ref, g_ref):
         n = self.n
         u0, T, p = z[:n], z[n] * self.Ts, z[n + 1] * self.ps
-        lo, hi = self.pb.p_bounds
-        if not (lo < p < hi) or not T > 0:
-            raise _NoConvergence
+        self.check(T, p)
         uT = self.flow(u0, T, p).y[:, -1]
         return np.concatenate([uT - u0, [g_ref @ (u0 - u_ref)]])
 
     def jacobian(self, z, u_ref, g_ref):
         n = self.n
         u0, T, p = z[:n], z[n] * self.Ts, z[n + 1] * self.ps
+        self.check(T, p)
         uT, Mt, w, xm = self.variational(u0, T, p)
         J = np.zeros((n + 1, n + 2))
         J[:n, :n] = Mt - np.eye(n)
@@ -101,21 +125,35 @@ class _Shooting:
         return J, M, xm, uT
 
 
-def _split_multipliers(M, fx0):
-    """Floquet multipliers of M; the trivial one has its eigenvector along f(x0)."""
-    w, V = np.linalg.eig(M)
-    fn = fx0 / (np.linalg.norm(fx0) or 1.0)
-    cosang = np.abs(fn @ V.conj()) / np.linalg.norm(V, axis=0)
-    # trivial: eigenvector parallel to f; among near-parallel take the one nearest 1
-    cand = np.flatnonzero(cosang > 0.9 * cosang.max())
-    k = int(cand[np.argmin(np.abs(w[cand] - 1.0))])
-    rest = np.delete(w, k)
-    return w[k], rest[np.argsort(-np.abs(rest))]
-
-
 def continue_cycles(problem: ContinuationProblem, v_start: float | None = None,
                     options: ContinuationOptions | None = None, *, from_hopf: SpecialPoint | None = None,
-                    orbit=None, direction: float = -1.0, amplitude0: float | None = None) -> Branch:
+                    orbit=None, direction: float = -1.0, amplitude0: float | None = None,
+                    method: str | Collocation = "collocation") -> Branch:
+    """Branch of periodic orbits by pseudo-arclength continuation, by
+    orthogonal collocation (``method`` = "collocation" or a
+    :class:`~mtb_mbs.stability.continuation.cycles_collocation.Collocation`
+    with its mesh; the default: stiff stick-slip cycles, AUTO-class speed) or
+    by shooting (``method`` = "shooting": :func:`continue_cycles_shooting`).
+    Arguments and results as :func:`continue_cycles_shooting`; the budget
+    (options.max_steps, max_wall_s, period_max_s) applies to both."""
+    if isinstance(method, Collocation):
+        return continue_cycles_collocation(problem, v_start, options, from_hopf=from_hopf,
+                                           orbit=orbit, direction=direction, amplitude0=amplitude0,
+                                           method=method)
+    if method == "collocation":
+        return continue_cycles_collocation(problem, v_start, options, from_hopf=from_hopf,
+                                           orbit=orbit, direction=direction, amplitude0=amplitude0)
+    if method == "shooting":
+        return continue_cycles_shooting(problem, v_start, options, from_hopf=from_hopf, orbit=orbit,
+                                        direction=direction, amplitude0=amplitude0)
+    raise ContinuationError(f"continue_cycles: method = {method!r}: allowed 'collocation', "
+                            "'shooting' or a Collocation(ntst=, ncol=, ...)")
+
+
+def continue_cycles_shooting(problem: ContinuationProblem, v_start: float | None = None,
+                             options: ContinuationOptions | None = None, *,
+                             from_hopf: SpecialPoint | None = None, orbit=None,
+                             direction: float = -1.0, amplitude0: float | None = None) -> Branch:
     """Branch of periodic orbits by pseudo-arclength shooting continuation.
 
     Start either ``from_hopf`` (an ``"H"`` point of :func:`continue_equilibria`;
@@ -128,9 +166,14 @@ def continue_cycles(problem: ContinuationProblem, v_start: float | None = None,
     min (``measure_min``), half peak-to-peak (``amplitude``).  Stops when the
     amplitude falls below ``amplitude_stop`` (a Hopf point reached), at the
     parameter bounds, after ``max_steps`` or when the step falls below
-    ``ds_min``.  Stability: all non-trivial multipliers inside the unit circle.
+    ``ds_min``, or on the budget (max_steps points, max_wall_s seconds: the
+    partial branch, a stop_reason and a RuntimeWarning saying so).  Newton
+    iterates may not leave the problem's range, the window [p_min, p_max]
+    widened by its width, nor periods in (0, period_max_s] (default 20 × the
+    start period).  Stability: all non-trivial multipliers inside the unit circle.
     """
     o = options or ContinuationOptions()
+    t_start = time.perf_counter()
     n = problem.n
     xs = problem.x_scale
     if from_hopf is not None:
@@ -166,10 +209,16 @@ def continue_cycles(problem: ContinuationProblem, v_start: float | None = None,
     problem.check_p(p0, "start parameter")
     if not (T0 > 0 and np.isfinite(T0)):
         raise ContinuationError(f"start period {T0!r}: must be finite > 0")
-    sh = _Shooting(problem, T0, o)
-    amp_stop = o.amplitude_stop
     p_lo = max(o.p_min, problem.p_bounds[0])
     p_hi = min(o.p_max, problem.p_bounds[1])
+    width = p_hi - p_lo
+    h_lo, h_hi = problem.p_bounds
+    if np.isfinite(width):
+        h_lo, h_hi = max(h_lo, p_lo - width), min(h_hi, p_hi + width)
+    T_max = 20.0 * T0 if o.period_max_s is None else float(o.period_max_s)
+    sh = _Shooting(problem, T0, o, bounds=(h_lo, h_hi), T_max=T_max,
+                   deadline=t_start + float(o.max_wall_s))
+    amp_stop = o.amplitude_stop
 
     def newton(z_pred, tau, u_ref, g_ref, J, oc=o):
         """Chord Newton on [shooting; phase; arclength] with Jacobian J (n+1, n+2)."""
@@ -227,26 +276,30 @@ def continue_cycles(problem: ContinuationProblem, v_start: float | None = None,
 
     # first point
     z0 = np.concatenate([u0, [1.0], [p0 / sh.ps]])
-    if from_hopf is not None:
-        # tangent at the Hopf point: along the amplitude (Re q), dT = dp = 0;
-        # correct the first orbit with the arclength condition on the amplitude
-        tau_h = np.concatenate([q.real / np.linalg.norm(q.real), [0.0, 0.0]])
-        zp = z0
-        zc, it = newton(zp, tau_h, u_ref, g, None, replace(o, corrector="arclength"))
-        first = make(zc, tau_h, it, u_ref, g)
-        # orient: continue away from the Hopf point (amplitude grows)
-        if first.tau[:n] @ q.real < 0:
-            first.tau = -first.tau
-    else:
-        J = sh.jacobian(z0, u_ref, g)[0]
-        _, _, Vt = np.linalg.svd(J)
-        tau = Vt[-1]
-        if tau[n + 1] * direction < 0:
-            tau = -tau
-        zc, it = newton(z0, tau, u_ref, g, J)
-        first = make(zc, tau, it, u_ref, g)
-        if first.tau[n + 1] * direction < 0:
-            first.tau = -first.tau
+    try:
+        if from_hopf is not None:
+            # tangent at the Hopf point: along the amplitude (Re q), dT = dp = 0;
+            # correct the first orbit with the arclength condition on the amplitude
+            tau_h = np.concatenate([q.real / np.linalg.norm(q.real), [0.0, 0.0]])
+            zp = z0
+            zc, it = newton(zp, tau_h, u_ref, g, None, replace(o, corrector="arclength"))
+            first = make(zc, tau_h, it, u_ref, g)
+            # orient: continue away from the Hopf point (amplitude grows)
+            if first.tau[:n] @ q.real < 0:
+                first.tau = -first.tau
+        else:
+            J = sh.jacobian(z0, u_ref, g)[0]
+            _, _, Vt = np.linalg.svd(J)
+            tau = Vt[-1]
+            if tau[n + 1] * direction < 0:
+                tau = -tau
+            zc, it = newton(z0, tau, u_ref, g, J)
+            first = make(zc, tau, it, u_ref, g)
+            if first.tau[n + 1] * direction < 0:
+                first.tau = -first.tau
+    except BudgetExhausted:
+        raise ContinuationError(f"continue_cycles: wall-time budget max_wall_s = {o.max_wall_s:g} s "
+                                "exhausted before the first orbit converged") from None
     tests = {"LPC": lambda pt: float(pt.tau[n + 1]), "PD": _pd_test, "NS": _ns_test,
              "BPC": lambda pt: pt.det}
     p_of = lambda pt: float(pt.z[n + 1] * sh.ps)  # noqa: E731
@@ -254,47 +307,60 @@ def continue_cycles(problem: ContinuationProblem, v_start: float | None = None,
     pts = [first]
     special = []
     ds = o.ds
-    reason = "max_steps"
-    for _ in range(o.max_steps):
-        cur = pts[-1]
-        try:
-            new = step_from(cur, ds)
-        except (_NoConvergence, np.linalg.LinAlgError, ContinuationError):
-            ds *= 0.5
-            if ds < o.ds_min:
-                reason = "step size below ds_min"
+    reason = f"max_steps = {o.max_steps} reached (budget): partial branch"
+    bar = progress_bar(o.progress, o.max_steps, problem.param_name, "shooting")
+    try:
+        for _ in range(o.max_steps):
+            cur = pts[-1]
+            try:
+                new = step_from(cur, ds)
+            except (_NoConvergence, np.linalg.LinAlgError, ContinuationError):
+                ds *= 0.5
+                if ds < o.ds_min:
+                    reason = "step size below ds_min"
+                    break
+                continue
+            p_new = p_of(new)
+            if not (p_lo < p_new < p_hi):
+                reason = "parameter bound"
                 break
-            continue
-        p_new = p_of(new)
-        if not (p_lo < p_new < p_hi):
-            reason = "parameter bound"
-            break
-        if o.detect:
-            found = _detect(tests, cur, new, len(pts) - 1, lambda d: step_from(cur, d), ds,
-                            p_of, o.refine_tol)
-            a_max = max(amp(q) for q in pts)
-            hopf_end = [(lab, pt, idx) for lab, pt, idx in found
-                        if lab in ("LPC", "BPC") and amp(pt) < max(10 * amp_stop, 0.02 * a_max)]
-            if hopf_end:
-                # the branch turns back into the equilibria: it ended at a Hopf point
-                _, pt, idx = min(hopf_end, key=lambda e: amp(e[1]))
-                special.append(("H", pt, idx))
-                pts.append(pt)
-                reason = "amplitude -> 0: Hopf point reached"
+            if new.z[n] * sh.Ts > T_max:
+                reason = f"period bound period_max_s = {T_max:g} s"
                 break
-            for label, pt, idx in found:
-                if label == "NS" and not np.any((np.abs(pt.mult.imag) > 1e-8)
-                                                & (np.abs(np.abs(pt.mult) - 1) < 1e-2)):
-                    continue         # a real pair with μ_i μ_j = 1 (neutral saddle), not NS
-                special.append((label, pt, idx))
-        pts.append(new)
-        if amp(new) < amp_stop and amp(new) < amp(cur):
-            reason = "amplitude below amplitude_stop: Hopf point reached"
-            break
-        if new.iters <= 6:
-            ds = min(ds * 1.5, o.ds_max)
-        elif new.iters > 9:
-            ds = max(ds * 0.7, o.ds_min)
+            if o.detect:
+                found = _detect(tests, cur, new, len(pts) - 1, lambda d: step_from(cur, d), ds,
+                                p_of, o.refine_tol)
+                a_max = max(amp(q) for q in pts)
+                hopf_end = [(lab, pt, idx) for lab, pt, idx in found
+                            if lab in ("LPC", "BPC") and amp(pt) < max(10 * amp_stop, 0.02 * a_max)]
+                if hopf_end:
+                    # the branch turns back into the equilibria: it ended at a Hopf point
+                    _, pt, idx = min(hopf_end, key=lambda e: amp(e[1]))
+                    special.append(("H", pt, idx))
+                    pts.append(pt)
+                    reason = "amplitude -> 0: Hopf point reached"
+                    break
+                for label, pt, idx in found:
+                    if label == "NS" and not np.any((np.abs(pt.mult.imag) > 1e-8)
+                                                    & (np.abs(np.abs(pt.mult) - 1) < 1e-2)):
+                        continue         # a real pair with μ_i μ_j = 1 (neutral saddle), not NS
+                    special.append((label, pt, idx))
+            pts.append(new)
+            bar.update(1)
+            if amp(new) < amp_stop and amp(new) < amp(cur):
+                reason = "amplitude below amplitude_stop: Hopf point reached"
+                break
+            if new.iters <= 6:
+                ds = min(ds * 1.5, o.ds_max)
+            elif new.iters > 9:
+                ds = max(ds * 0.7, o.ds_min)
+    except BudgetExhausted:
+        reason = (f"wall-time budget max_wall_s = {o.max_wall_s:g} s exhausted after {len(pts)} "
+                  f"points ({problem.param_name} = {p_of(pts[-1]):.6g}): partial branch")
+    finally:
+        bar.close()
+    if "budget" in reason:
+        warnings.warn(f"continue_cycles: {reason}", RuntimeWarning, stacklevel=3)
     U = np.array([pt.z[:n] * xs for pt in pts])
     P = np.array([p_of(pt) for pt in pts])
     Tarr = np.array([pt.z[n] * sh.Ts for pt in pts])

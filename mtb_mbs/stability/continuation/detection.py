@@ -1,6 +1,6 @@
 """Special-point detection: sign changes of test functions between two
 continuation points, refined by the secant method on the step length; the
-Floquet test functions of PD and NS.
+Floquet test functions of PD and NS and the split of the trivial multiplier.
 """
 from __future__ import annotations
 
@@ -78,3 +78,15 @@ def _ns_test(pt):
         for j in range(i + 1, len(m)):
             val *= (m[i] * m[j] - 1.0)
     return float(np.real(val))
+
+
+def _split_multipliers(M, fx0):
+    """Floquet multipliers of M; the trivial one has its eigenvector along f(x0)."""
+    w, V = np.linalg.eig(M)
+    fn = fx0 / (np.linalg.norm(fx0) or 1.0)
+    cosang = np.abs(fn @ V.conj()) / np.linalg.norm(V, axis=0)
+    # trivial: eigenvector parallel to f; among near-parallel take the one nearest 1
+    cand = np.flatnonzero(cosang > 0.9 * cosang.max())
+    k = int(cand[np.argmin(np.abs(w[cand] - 1.0))])
+    rest = np.delete(w, k)
+    return w[k], rest[np.argsort(-np.abs(rest))]

@@ -27,14 +27,18 @@ class ContinuationProblem:
     the continuation variables, finite-difference steps); ``p_scale`` that of
     p; ``steady(p, guess)`` optional equilibrium solver; ``p_bounds`` the
     range where F is defined (e.g. (0, ∞) for the velocity); ``measure`` the
-    state index of the bifurcation-diagram ordinate.
+    state index of the bifurcation-diagram ordinate; ``batch_jacobian(X (n, K),
+    p) -> (F (n, K), ∂F/∂x (K, n, n), ∂F/∂p (n, K))`` optional exact Jacobians
+    at many states (the collocation of periodic orbits uses it; central
+    differences of the rhs otherwise).
     """
 
     def __init__(self, rhs: Callable, x_guess, *, x_scale=None, p_scale: float = 1.0,
                  param_name: str = "p", p_bounds=(-np.inf, np.inf), vectorized: bool = False,
                  steady: Callable | None = None, measure: int = 0, measure_name: str | None = None,
-                 state_names=None):
+                 state_names=None, batch_jacobian: Callable | None = None):
         self._rhs = rhs
+        self.batch_jacobian = batch_jacobian
         self.x_guess = np.asarray(x_guess, float)
         n = self.x_guess.size
         self.x_scale = (np.maximum(np.abs(self.x_guess), 1e-6) if x_scale is None
@@ -67,7 +71,8 @@ class ContinuationProblem:
                    param_name="v_v", p_bounds=(1e-6, np.inf),
                    vectorized=bool(getattr(model, "vectorized", False)),
                    steady=lambda v, guess=None: model.steady_state(v, guess), measure=measure,
-                   state_names=getattr(model, "state_names", None))
+                   state_names=getattr(model, "state_names", None),
+                   batch_jacobian=getattr(model, "rhs_jacobian_batch", None))
 
     @classmethod
     def named_parameter(cls, factory: Callable, params, key: str, v_v: float, *,

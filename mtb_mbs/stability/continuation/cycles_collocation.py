@@ -43,9 +43,10 @@ from scipy.integrate import solve_ivp
 from mtb_mbs.stability.branch import Branch, SpecialPoint
 from mtb_mbs.stability.collocation import (collocation_residual, evaluate_piecewise, lagrange_basis,
                                            node_times, scheme, solve_bordered)
-from mtb_mbs.stability.continuation import (ContinuationError, ContinuationOptions,
-                                            ContinuationProblem, _NoConvergence, _secant_refine,
-                                            _split_multipliers)
+from mtb_mbs.stability.continuation.options import ContinuationOptions
+from mtb_mbs.stability.continuation.problem import ContinuationError, ContinuationProblem
+from mtb_mbs.stability.continuation.corrector import _NoConvergence
+from mtb_mbs.stability.continuation.detection import _detect, _ns_test, _pd_test, _split_multipliers
 from mtb_mbs.stability.mesh import remesh
 
 
@@ -211,6 +212,9 @@ class _Pt:
     xmax: float = np.nan
     xmin: float = np.nan
     corr: float = 0.0        # corrector distance from the predictor / Δs
+    sU: np.ndarray | None = None     # unit secant from the previous point
+    sT: float = 0.0
+    sp: float = 0.0
 
     @property
     def tau(self):
@@ -284,25 +288,30 @@ class _Engine:
             raise BudgetExhausted
 
     # -- Newton ---------------------------------------------------------------------
-    def correct(self, mesh, U, T, p, dref, tangent=None, p_fixed=None):
-        """Newton on [collocation; periodicity; phase w.r.t. dref; arclength
-        (tangent = (tU, tT, tp, U_p, T_p, p_p)) or p = p_fixed].  Every solve
-        also carries the right-hand side e_last, whose solution is the curve's
-        tangent (arclength) for the point.  Converged when the Newton step, or
-        its quadratic-convergence extrapolation |δ_k|³/|δ_{k-1}|², is below
-        newton_tol (and the step below 1e3·newton_tol, so that the last
-        Jacobian, which gives tangent and multipliers, is that close to the
-        solution).  Returns (U, T, p, it, (y_tangent, E, Fm, sign))."""
+    def correct(self, mesh, U, T, p, dref, row=None, pred=None, p_fixed=None, mp=False):
+        """Newton on [collocation; periodicity; phase w.r.t. dref; one more row]:
+        the pseudo-arclength condition ⟨y − y_pred, d⟩ = 0 (row d = (tU, tT, tp),
+        pred = (U_p, T_p, p_p)), the Moore–Penrose condition (mp: each step
+        orthogonal to the current tangent, which is updated from the same
+        matrix, MatCont), or p = p_fixed (natural parameter).  Every solve also
+        carries the right-hand side e_last, whose solution is the curve's tangent
+        for the point.  Converged when the Newton step, or its quadratic-
+        convergence extrapolation |δ_k|³/|δ_{k-1}|², is below newton_tol (and the
+        step below 30·newton_tol, so that the last Jacobian, which gives tangent
+        and multipliers, is that close to the solution).  Returns (U, T, p, it,
+        (y_tangent, E, Fm, sign))."""
         o = self.o
         sch = self.sch
-        natural = tangent is None
+        natural = p_fixed is not None
         if natural:
             bc, bw = self._border(mesh, dref, None, 0.0, 0.0)
         else:
-            tU, tT, tp, Up, Tp, pp = tangent
+            tU, tT, tp = row
             tX = mesh.at_gauss(tU)
             bc, bw = self._border(mesh, dref, tX, tT, tp)
-            Xp = mesh.at_gauss(Up)
+            if pred is not None:
+                Up, Tp, pp = pred
+                Xp = mesh.at_gauss(Up)
         U = U.copy()
         nr = U.size + 2
         rhs = np.zeros((nr, 2))
@@ -318,6 +327,8 @@ class _Engine:
             rhs[-2, 0] = float(np.sum(bc[0] * Xc))
             if natural:
                 rhs[-1, 0] = p - p_fixed
+            elif pred is None:
+                rhs[-1, 0] = 0.0
             else:
                 rhs[-1, 0] = float(np.sum(mesh.wq * (Xc - Xp) * tX) + self.th_T * (T - Tp) * tT
                                    + self.th_p * (p - pp) * tp)
@@ -333,12 +344,18 @@ class _Engine:
                 raise _Fail("Newton diverged")
             if not (0.0 < T < self.T_max) or not (self.p_lo < p < self.p_hi):
                 raise _Fail("Newton iterate outside the bounds")
-            if step < o.newton_tol or (it >= 2 and step < 1e3 * o.newton_tol
+            if step < o.newton_tol or (it >= 2 and step < 30 * o.newton_tol
                                        and step ** 3 < o.newton_tol * step_old ** 2):
                 return U, T, p, it, (y[:, 1], E, Fm, sign)
             if it >= 3 and step > 0.5 * step_old:
                 raise _Fail("Newton does not contract")
             step_old = step
+            if mp:
+                # Moore–Penrose: the row becomes the tangent of the current matrix
+                yt = y[:, 1]
+                tU, tT, tp = self.normalize(mesh, yt[:-2].reshape(U.shape), yt[-2], yt[-1])
+                tX = mesh.at_gauss(tU)
+                bc, bw = self._border(mesh, dref, tX, tT, tp)
         raise _Fail("Newton: max_newton_iter reached")
 
     def make_point(self, mesh, U, T, p, lin, t_old, iters):
@@ -380,27 +397,30 @@ class _Engine:
         return self.ip(ref.mesh, a, 0.0, 0.0, b, 0.0, 0.0) / nb
 
     def hopf_end(self, cur, new, ds):
-        """The step cur -> new crossed zero amplitude.  Secant iteration on the
-        step length for a point of vanishing signed amplitude (below
-        amplitude_stop/2); the Hopf point from p = p_H + c ε², T = T_H + d ε²
-        through the two bracketing orbits.  Returns (end point or None, H point)."""
+        """The step cur -> new crossed zero amplitude.  Secant (Illinois)
+        iteration on the step length for the last orbit before the Hopf point,
+        of signed amplitude ≈ amplitude_stop (at zero amplitude the collocation
+        system is singular: the cycles meet the equilibria); a step that does
+        not converge counts as beyond it.  The Hopf point from p = p_H + c ε²,
+        T = T_H + d ε² through the two bracketing orbits.  Returns (end point or
+        None, H point)."""
         g0, g1 = self.signed_amplitude(cur, cur), self.signed_amplitude(new, cur)
-        a, b, ga, gb = 0.0, ds, g0, g1
-        tol = self.o.amplitude_stop * 0.5
+        gt = self.o.amplitude_stop
+        a, b, ga, gb = 0.0, ds, g0 - gt, g1 - gt
         end = None
-        for _ in range(12):
+        for _ in range(16):
             s = b - gb * (b - a) / (gb - ga)
             if not (min(a, b) < s < max(a, b)):
                 s = 0.5 * (a + b)
             try:
                 pt = self.step(cur, s)
+                g = self.signed_amplitude(pt, cur) - gt
             except _Fail:
-                break
-            g = self.signed_amplitude(pt, cur)
-            if abs(g) < tol:
+                pt, g = None, -gt
+            if pt is not None and abs(g) < 0.5 * gt:
                 end = pt
                 break
-            if np.sign(g) == np.sign(ga):
+            if g > 0:
                 a, ga = s, g
                 gb *= 0.5
             else:
@@ -426,29 +446,53 @@ class _Engine:
 
     # -- one continuation step ----------------------------------------------------------
     def step(self, cur: _Pt, ds: float) -> _Pt:
-        Up = cur.U + ds * cur.tU
-        Tp = cur.T + ds * cur.tT
-        pp = cur.p + ds * cur.tp
+        """A new point at arclength ds from cur (predictor along the tangent or
+        the secant; corrector as options.corrector)."""
+        o = self.o
+        if o.predictor == "secant" and cur.sU is not None:
+            d = (cur.sU, cur.sT, cur.sp)
+        else:
+            d = (cur.tU, cur.tT, cur.tp)
+        h = ds
+        if o.corrector == "natural":
+            dps = d[2] / self.pb.p_scale          # dp/ds in scaled units
+            if abs(dps) < 1e-8:
+                raise _Fail("natural-parameter continuation cannot pass a fold")
+            h = ds / abs(dps)
+        Up = cur.U + h * d[0]
+        Tp = cur.T + h * d[1]
+        pp = cur.p + h * d[2]
         dref = cur.mesh.d_at_gauss(cur.U)
-        U, T, p, it, lin = self.correct(cur.mesh, Up, Tp, pp, dref,
-                                        tangent=(cur.tU, cur.tT, cur.tp, Up, Tp, pp))
+        if o.corrector == "natural":
+            U, T, p, it, lin = self.correct(cur.mesh, Up, Tp, pp, dref, p_fixed=pp)
+        elif o.corrector == "moore-penrose":
+            U, T, p, it, lin = self.correct(cur.mesh, Up, Tp, pp, dref, row=d, mp=True)
+        else:
+            U, T, p, it, lin = self.correct(cur.mesh, Up, Tp, pp, dref, row=d, pred=(Up, Tp, pp))
         pt = self.make_point(cur.mesh, U, T, p, lin, (cur.tU, cur.tT, cur.tp), it)
-        d = U - Up
-        pt.corr = np.sqrt(max(self.ip(cur.mesh, d, T - Tp, p - pp, d, T - Tp, p - pp), 0.0)) / ds
+        if o.corrector == "natural":
+            # det[J; φ; e_pᵀ] = τ_p det[J; φ; τᵀ] (τ oriented along the branch): the
+            # sign of the tangent-bordered determinant as for the other correctors
+            pt.det *= float(np.sign(pt.tp) or 1.0)
+        dU, dT, dp = U - Up, T - Tp, p - pp
+        pt.corr = np.sqrt(max(self.ip(cur.mesh, dU, dT, dp, dU, dT, dp), 0.0)) / h
+        pt.sU, pt.sT, pt.sp = self.normalize(cur.mesh, U - cur.U, T - cur.T, p - cur.p)
         return pt
 
     def adapt(self, pt: _Pt) -> _Pt:
         """Equidistributed mesh for pt (:func:`mtb_mbs.stability.mesh.remesh`);
         the interpolated orbit is corrected on the new mesh on the hyperplane
         through it normal to the (interpolated) tangent."""
-        tau, U, (tU,) = remesh(pt.tau, pt.U, self.m, uniform=self.disc.uniform, others=(pt.tU,))
+        others = (pt.tU,) if pt.sU is None else (pt.tU, pt.sU)
+        tau, U, outs = remesh(pt.tau, pt.U, self.m, uniform=self.disc.uniform, others=others)
         mesh = self.mesh(tau)
-        tU, tT, tp = self.normalize(mesh, tU, pt.tT, pt.tp)
-        dref = mesh.d_at_gauss(U)
-        U, T, p, it, lin = self.correct(mesh, U, pt.T, pt.p, dref,
-                                        tangent=(tU, tT, tp, U, pt.T, pt.p))
+        tU, tT, tp = self.normalize(mesh, outs[0], pt.tT, pt.tp)
+        U, T, p, it, lin = self.correct(mesh, U, pt.T, pt.p, mesh.d_at_gauss(U), row=(tU, tT, tp),
+                                        pred=(U, pt.T, pt.p))
         new = self.make_point(mesh, U, T, p, lin, (tU, tT, tp), pt.iters)
         new.xmax, new.xmin = pt.xmax, pt.xmin
+        if pt.sU is not None:
+            new.sU, new.sT, new.sp = self.normalize(mesh, outs[1], pt.sT, pt.sp)
         return new
 
     def start_natural(self, mesh, U0, T0, p0, direction):
@@ -465,19 +509,6 @@ class _Engine:
 # ---------------------------------------------------------------------------
 # the algorithm
 # ---------------------------------------------------------------------------
-def _pd_test(pt):
-    return float(np.prod(pt.mult + 1.0).real)
-
-
-def _ns_test(pt):
-    m = pt.mult
-    val = 1.0
-    for i in range(len(m)):
-        for j in range(i + 1, len(m)):
-            val *= (m[i] * m[j] - 1.0)
-    return float(np.real(val))
-
-
 def _orbit_from_integration(problem, x0, T0, p0, tau, m):
     """Nodes (scaled) of one period integrated from x0 at p0 (LSODA)."""
     xs = problem.x_scale
@@ -495,9 +526,7 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
                                 options: ContinuationOptions | None = None, *,
                                 from_hopf: SpecialPoint | None = None, orbit=None,
                                 direction: float = -1.0, amplitude0: float | None = None,
-                                method: Collocation | None = None, max_wall_s: float = 600.0,
-                                period_max_s: float | None = None,
-                                progress: bool = True) -> Branch:
+                                method: Collocation | None = None) -> Branch:
     """Branch of periodic orbits by pseudo-arclength continuation of the
     collocation equations (module docstring).
 
@@ -506,18 +535,21 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
     or from ``orbit`` at p = ``v_start`` (a PeriodicOrbit, a tuple (x0, T) or
     a CollocationOrbit); ``direction`` = sign of dp at an orbit start.
     ``method``: :class:`Collocation` (mesh).  ``options``: ds, ds_min, ds_max
-    (weighted arclength), p_min/p_max, max_steps, newton_tol (scaled Newton
-    step), max_newton_iter, detect, refine_tol, amplitude_stop.  Budget: the
-    continuation stops with the partial branch and a stop_reason saying so
-    after ``max_wall_s`` seconds or ``max_steps`` points; ``period_max_s``
-    bounds the period (default 20 × the start period).  Ends: amplitude below
-    amplitude_stop or a fold at vanishing amplitude (a Hopf point, labelled
-    "H"), the parameter or period bound, ds < ds_min.
+    (weighted arclength), p_min/p_max, newton_tol (scaled Newton step),
+    max_newton_iter, corrector, predictor, detect, refine_tol, amplitude_stop,
+    progress.  Budget: the continuation stops with the partial branch and a
+    stop_reason saying so (and a RuntimeWarning) after ``max_wall_s`` seconds
+    or ``max_steps`` points; ``period_max_s`` bounds the period (default 20 ×
+    the start period); Newton iterates may not leave the problem's parameter
+    range nor the window [p_min, p_max] widened by its width.  Ends: a Hopf
+    point (the branch reaches zero amplitude: labelled "H"), the parameter or
+    period bound, ds < ds_min.
     """
     o = options or ContinuationOptions()
     disc = method or Collocation()
-    if not (np.isfinite(max_wall_s) and max_wall_s > 0):
-        raise ContinuationError(f"max_wall_s = {max_wall_s!r}: must be finite > 0")
+    max_wall_s = o.max_wall_s
+    period_max_s = o.period_max_s
+    progress = o.progress
     t_start = time.perf_counter()
     xs = problem.x_scale
     N, m = int(disc.ntst), int(disc.ncol)
@@ -548,8 +580,12 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
         raise ContinuationError(f"period_max_s = {period_max_s!r}: must exceed the start period {T0:g} s")
     p_lo = max(o.p_min, problem.p_bounds[0])
     p_hi = min(o.p_max, problem.p_bounds[1])
-    eng = _Engine(problem, disc, o, T0, problem.p_bounds[0], problem.p_bounds[1], T_max,
-                  t_start + float(max_wall_s))
+    # hard bounds of the Newton iterates: the problem's range and the window widened by its width
+    width = p_hi - p_lo
+    h_lo, h_hi = problem.p_bounds
+    if np.isfinite(width):
+        h_lo, h_hi = max(h_lo, p_lo - width), min(h_hi, p_hi + width)
+    eng = _Engine(problem, disc, o, T0, h_lo, h_hi, T_max, t_start + float(max_wall_s))
     # ---- first point
     mesh0 = eng.mesh(tau0)
     try:
@@ -563,7 +599,7 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
             eps = (2.0 if amplitude0 is None else amplitude0 / xs[k]) / amp_psi
             Up = uH + eps * psi
             U, T, p, it, lin = eng.correct(mesh0, Up, T0, p0, mesh0.d_at_gauss(Up),
-                                           tangent=(psi, 0.0, 0.0, Up, T0, p0))
+                                           row=(psi, 0.0, 0.0), pred=(Up, T0, p0))
             first = eng.make_point(mesh0, U, T, p, lin, (psi, 0.0, 0.0), it)
         else:
             if isinstance(orbit, CollocationOrbit):
@@ -590,14 +626,14 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
     ds = o.ds
     reason = f"max_steps = {o.max_steps} reached (budget): partial branch"
     cos_turn = np.cos(np.deg2rad(MAX_TURN_DEG))
-    bar = _progress(progress, o.max_steps, problem.param_name)
+    bar = progress_bar(progress, o.max_steps, problem.param_name)
     try:
         steps = 0
         while steps < o.max_steps:
             cur = pts[-1]
             try:
                 new = eng.step(cur, ds)
-                if ds > o.ds_min * 1.01:
+                if ds > o.ds_min * 1.01 and o.corrector != "natural":
                     # guards against jumping to another part of the branch: the
                     # corrector may move at most MAX_CORR·Δs, the tangent turn at most MAX_TURN_DEG
                     if new.corr > MAX_CORR:
@@ -628,7 +664,7 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
             a_max = max(a_max, amp(new))
             small = max(10 * o.amplitude_stop, 0.02 * a_max)
             at_hopf = [(lab, pt, idx) for lab, pt, idx in found
-                       if lab in ("LPC", "BPC") and amp(pt) < small]
+                       if lab in ("LPC", "BPC") and amp(pt) < small and amp(pt) < amp(cur)]
             if at_hopf:
                 # the fold of p(ε) = p_H + c ε² at vanishing amplitude: a Hopf point
                 _, pt, idx = min(at_hopf, key=lambda e: amp(e[1]))
@@ -671,25 +707,6 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
     return _branch(problem, eng, pts, special, reason, time.perf_counter() - t_start)
 
 
-def _detect(tests, cur, new, idx, step, ds, p_of, tol):
-    out = []
-    lp_here = False
-    for label, fn in tests.items():
-        g0, g1 = fn(cur), fn(new)
-        if not (np.isfinite(g0) and np.isfinite(g1)) or g0 == 0 or np.sign(g0) == np.sign(g1):
-            continue
-        if label == "LPC":
-            lp_here = True
-        if label == "BPC" and lp_here:
-            continue
-        try:
-            pt = _secant_refine(step, g0, g1, ds, fn, p_of, tol)
-        except (_Fail, np.linalg.LinAlgError, ValueError):
-            pt = new
-        out.append((label, pt, idx))
-    return out
-
-
 class _NoBar:
     def update(self, *a):
         pass
@@ -701,11 +718,12 @@ class _NoBar:
         pass
 
 
-def _progress(on, total, name):
+def progress_bar(on, total, name, method="collocation"):
+    """tqdm bar over the continuation steps (a no-op object when off)."""
     if not on:
         return _NoBar()
     from tqdm import tqdm
-    return tqdm(total=total, desc=f"cycles in {name} (collocation)", unit="pt", leave=False)
+    return tqdm(total=total, desc=f"cycles in {name} ({method})", unit="pt", leave=False)
 
 
 def _branch(problem, eng, pts, special, reason, wall):
