@@ -46,6 +46,14 @@ def register(subparsers) -> None:
     s.add_argument("--continuation", action="store_true",
                    help="pseudo-arclength continuation: equilibria over [v_min, v_max], cycles from "
                         "the highest Hopf point; prints the special points (H, LP, BP, LPC, NS, PD, BPC)")
+    s.add_argument("--cycle-method", choices=("collocation", "shooting"), default="collocation",
+                   help="periodic orbits of --continuation: orthogonal collocation with adaptive mesh "
+                        "(default) or shooting")
+    s.add_argument("--ntst", type=int, default=60, metavar="N",
+                   help="collocation: mesh intervals per period (>= 2; default 60)")
+    s.add_argument("--max-wall-s", type=float, default=300.0, metavar="S",
+                   help="budget of each continuation in seconds (> 0): when exhausted it stops and "
+                        "reports the partial branch (default 300)")
     s.add_argument("--json", action="store_true")
     s.add_argument("-o", "--output", metavar="DIR", help="write stability.json and PNG plots here")
     s.set_defaults(func=cmd_stability)
@@ -193,14 +201,22 @@ def cmd_stability(args) -> int:
     if args.cycle_at:
         res["cycles"] = cycles(args.model, p, args.cycle_at, opts, args.control,
                                res.get("gain_Wb_per_rad", 0.0))
+    branches = {}
     if args.continuation:
         res["continuation"] = continuation(args.model, p, opts, args.v_max_kmh, args.v_min_kmh,
-                                           args.control)
+                                           args.control, cycle_method=args.cycle_method,
+                                           ntst=args.ntst, max_wall_s=args.max_wall_s,
+                                           branches=branches)
     if args.output:
         d = Path(args.output)
         d.mkdir(parents=True, exist_ok=True)
         (d / "stability.json").write_text(json.dumps(res, indent=1))
         res["plots"] = [str(x) for x in plot(res, d)]
+        if branches:
+            label = ", ".join([f"friction {p.friction.characteristic}"]
+                              + (([f"scenario {Path(args.scenario).name}"]) if args.scenario else [])
+                              + list(args.set))
+            res["plots"].append(str(plot_continuation(branches, d, args.model, label)))
     if args.json:
         print(json.dumps(res, indent=1))
         return 0
@@ -270,25 +286,66 @@ def cycles(model_name, params, v_kmh_list, model_options, control="none", gain=0
     return out
 
 
-def continuation(model_name, params, model_options, v_max_kmh, v_min_kmh, control="none") -> dict:
+def continuation(model_name, params, model_options, v_max_kmh, v_min_kmh, control="none", *,
+                 cycle_method: str = "collocation", ntst: int = 60, max_wall_s: float = 300.0,
+                 branches: dict | None = None) -> dict:
     """``--continuation``: Branch.to_dict() of the equilibria (v_max → v_min)
-    and of the cycles from the highest Hopf point (open loop only)."""
+    and of the cycles from the highest Hopf point (open loop only), by
+    collocation (``ntst`` mesh intervals) or shooting, each continuation within
+    ``max_wall_s`` seconds (else the partial branch and its stop reason).
+    ``branches`` (a dict) receives the Branch objects."""
     from mtb_mbs.reduced import make_model
-    from mtb_mbs.stability.continuation import (ContinuationError, ContinuationOptions,
+    from mtb_mbs.stability.continuation import (Collocation, ContinuationError, ContinuationOptions,
                                                 ContinuationProblem, continue_cycles,
                                                 continue_equilibria)
     if control != "none":
         raise ContinuationError("--continuation: open loop only (use --control none)")
+    if not (np.isfinite(max_wall_s) and max_wall_s > 0):
+        raise ContinuationError(f"--max-wall-s {max_wall_s}: must be a number of seconds > 0")
+    if int(ntst) < 2:
+        raise ContinuationError(f"--ntst {ntst}: allowed >= 2 mesh intervals")
     model = make_model(model_name, params, **(model_options or {}))
     pb = ContinuationProblem.velocity(model)
     eq = continue_equilibria(pb, v_max_kmh * KMH, v_min_kmh * KMH,
-                             ContinuationOptions(ds=0.2, ds_max=1.0, max_steps=1000))
+                             ContinuationOptions(ds=0.2, ds_max=1.0, max_steps=1000,
+                                                 max_wall_s=max_wall_s))
     out = {"equilibria": eq.to_dict()}
+    if branches is not None:
+        branches["equilibria"] = eq
     hs = eq.of("H")
     if hs:
         h = max(hs, key=lambda q: q.param)
-        cb = continue_cycles(pb, options=ContinuationOptions(
-            ds=0.5, ds_max=8.0, max_steps=150, rtol=1e-9, p_min=v_min_kmh * KMH,
-            p_max=v_max_kmh * KMH), from_hopf=h)
+        window = dict(p_min=v_min_kmh * KMH, p_max=v_max_kmh * KMH, max_wall_s=max_wall_s)
+        if cycle_method == "shooting":
+            o = ContinuationOptions(ds=0.5, ds_max=8.0, max_steps=150, rtol=1e-9, **window)
+            method = "shooting"
+        else:
+            o = ContinuationOptions(ds=0.5, ds_max=1.0, max_steps=2000, **window)
+            method = Collocation(ntst=int(ntst))
+        cb = continue_cycles(pb, options=o, from_hopf=h, method=method)
         out["cycles"] = cb.to_dict()
+        out["cycles"]["method"] = cycle_method
+        if branches is not None:
+            branches["cycles"] = cb
     return out
+
+
+def plot_continuation(branches: dict, out_dir: Path, model_name: str, label: str) -> Path:
+    """Bifurcation diagram (``continuation_<model>.png``): the equilibrium
+    branch (α0) and the cycles' max/min α over v [km/h], stable solid, unstable
+    dashed, special points labelled; title names the model, friction,
+    scenario and overrides."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for kind, br in branches.items():
+        br.plot(ax, label=kind)
+    ax.set_ylabel(f"{branches['equilibria'].measure_name}: equilibrium; cycles max/min")
+    ax.legend(fontsize=8)
+    ax.set_title(f"{model_name} model: continuation ({label})", fontsize=9)
+    path = Path(out_dir) / f"continuation_{model_name}.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -46,8 +46,9 @@ from mtb_mbs.stability.continuation.corrector import CORRECTORS
 from mtb_mbs.stability.continuation.equilibria import continue_equilibria
 from mtb_mbs.stability.continuation.cycles import continue_cycles, continue_cycles_shooting
 from mtb_mbs.stability.continuation.cycles_collocation import (Collocation, CollocationOrbit,
-                                                               continue_cycles_collocation)
+                                                               continue_cycles_collocation,
+                                                               solve_orbit)
 
 __all__ = ["ContinuationError", "ContinuationProblem", "ContinuationOptions", "CORRECTORS",
            "continue_equilibria", "continue_cycles", "continue_cycles_shooting",
-           "continue_cycles_collocation", "Collocation", "CollocationOrbit"]
+           "continue_cycles_collocation", "Collocation", "CollocationOrbit", "solve_orbit"]

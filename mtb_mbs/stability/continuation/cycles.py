@@ -169,7 +169,7 @@ def continue_cycles_shooting(problem: ContinuationProblem, v_start: float | None
     ``ds_min``, or on the budget (max_steps points, max_wall_s seconds: the
     partial branch, a stop_reason and a RuntimeWarning saying so).  Newton
     iterates may not leave the problem's range, the window [p_min, p_max]
-    widened by its width, nor periods in (0, period_max_s] (default 20 × the
+    widened by its width, nor periods outside (0, 2 period_max_s) (default 20 × the
     start period).  Stability: all non-trivial multipliers inside the unit circle.
     """
     o = options or ContinuationOptions()
@@ -216,7 +216,7 @@ def continue_cycles_shooting(problem: ContinuationProblem, v_start: float | None
     if np.isfinite(width):
         h_lo, h_hi = max(h_lo, p_lo - width), min(h_hi, p_hi + width)
     T_max = 20.0 * T0 if o.period_max_s is None else float(o.period_max_s)
-    sh = _Shooting(problem, T0, o, bounds=(h_lo, h_hi), T_max=T_max,
+    sh = _Shooting(problem, T0, o, bounds=(h_lo, h_hi), T_max=2.0 * T_max,
                    deadline=t_start + float(o.max_wall_s))
     amp_stop = o.amplitude_stop
 

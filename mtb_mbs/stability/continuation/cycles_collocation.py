@@ -98,6 +98,12 @@ class CollocationOrbit:
     period_s: float
     param: float
     ncol: int
+    multipliers: np.ndarray | None = None    # non-trivial Floquet multipliers
+    trivial_multiplier: complex | None = None
+
+    @property
+    def stable(self) -> bool:
+        return bool(np.all(np.abs(self.multipliers) < 1.0))
 
     def x(self, t) -> np.ndarray:
         """States (len(t), n) at times t [s] (periodic)."""
@@ -347,7 +353,7 @@ class _Engine:
             if step < o.newton_tol or (it >= 2 and step < 30 * o.newton_tol
                                        and step ** 3 < o.newton_tol * step_old ** 2):
                 return U, T, p, it, (y[:, 1], E, Fm, sign)
-            if it >= 3 and step > 0.5 * step_old:
+            if it >= 3 and step > step_old:
                 raise _Fail("Newton does not contract")
             step_old = step
             if mp:
@@ -585,7 +591,7 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
     h_lo, h_hi = problem.p_bounds
     if np.isfinite(width):
         h_lo, h_hi = max(h_lo, p_lo - width), min(h_hi, p_hi + width)
-    eng = _Engine(problem, disc, o, T0, h_lo, h_hi, T_max, t_start + float(max_wall_s))
+    eng = _Engine(problem, disc, o, T0, h_lo, h_hi, 2.0 * T_max, t_start + float(max_wall_s))
     # ---- first point
     mesh0 = eng.mesh(tau0)
     try:
@@ -726,10 +732,77 @@ def progress_bar(on, total, name, method="collocation"):
     return tqdm(total=total, desc=f"cycles in {name} ({method})", unit="pt", leave=False)
 
 
+def _orbit(problem, eng, pt) -> CollocationOrbit:
+    return CollocationOrbit(tau=pt.tau, nodes=pt.U * problem.x_scale, period_s=pt.T, param=pt.p,
+                            ncol=eng.m, multipliers=pt.mult, trivial_multiplier=pt.trivial)
+
+
+def solve_orbit(problem: ContinuationProblem, p: float, orbit, *, method: Collocation | None = None,
+                options: ContinuationOptions | None = None) -> CollocationOrbit:
+    """The periodic orbit at fixed parameter p near ``orbit`` (a tuple (x0, T)
+    integrated over one period, a PeriodicOrbit or a CollocationOrbit):
+    Newton on the collocation equations with the phase condition on the
+    guess, on the mesh of ``method`` (uniform when adapt_every = 0, else
+    adapted once to the guess).  Floquet multipliers included.  A
+    CollocationOrbit guess at another parameter that Newton does not reach
+    directly is carried over by natural-parameter steps from its own
+    parameter.  Raises :class:`ContinuationError` when Newton does not converge."""
+    o = options or ContinuationOptions()
+    disc = method or Collocation()
+    problem.check_p(p, "parameter")
+    xs = problem.x_scale
+    if isinstance(orbit, CollocationOrbit):
+        T0 = float(orbit.period_s)
+    elif hasattr(orbit, "x_section"):
+        x0, T0 = np.asarray(orbit.x_section, float), float(orbit.period_s)
+    else:
+        x0, T0 = np.asarray(orbit[0], float), float(orbit[1])
+    if not (np.isfinite(T0) and T0 > 0):
+        raise ContinuationError(f"orbit guess: period {T0!r} must be finite > 0")
+    eng = _Engine(problem, disc, o, T0, *problem.p_bounds, 20.0 * T0,
+                  time.perf_counter() + float(o.max_wall_s))
+    tau0 = np.linspace(0.0, 1.0, int(disc.ntst) + 1)
+    if isinstance(orbit, CollocationOrbit):
+        U0 = evaluate_piecewise(orbit.tau, orbit.nodes, orbit.ncol, node_times(tau0, eng.m)) / xs
+    else:
+        U0 = _orbit_from_integration(problem, x0, T0, float(p), tau0, eng.m)
+    mesh = eng.mesh(tau0)
+    if disc.adapt_every:
+        tau, U0, _ = remesh(tau0, U0, eng.m, uniform=disc.uniform)
+        mesh = eng.mesh(tau)
+    p = float(p)
+    p_g = float(orbit.param) if isinstance(orbit, CollocationOrbit) else p
+    try:
+        try:
+            pt = eng.start_natural(mesh, U0, T0, p, 1.0)
+        except _Fail:
+            if p_g == p:
+                raise
+            # homotopy from the guess's own parameter: tangent predictor, corrector at fixed p
+            pt = eng.start_natural(mesh, U0, T0, p_g, 1.0)
+            frac = 1.0
+            while pt.p != p:
+                target = pt.p + frac * (p - pt.p)
+                h = (target - pt.p) / pt.tp
+                try:
+                    U, T, q, it, lin = eng.correct(pt.mesh, pt.U + h * pt.tU, pt.T + h * pt.tT, target,
+                                                   pt.mesh.d_at_gauss(pt.U), p_fixed=target)
+                except _Fail:
+                    frac *= 0.5
+                    if frac < 1e-4:
+                        raise
+                    continue
+                pt = eng.make_point(pt.mesh, U, T, target, lin, (pt.tU, pt.tT, pt.tp), it)
+                frac = min(1.0, 2 * frac)
+    except (_Fail, BudgetExhausted) as exc:
+        raise ContinuationError(f"solve_orbit: Newton did not converge at {problem.param_name} = "
+                                f"{p:g} ({exc or 'wall-time budget'})") from None
+    return _orbit(problem, eng, pt)
+
+
 def _branch(problem, eng, pts, special, reason, wall):
     xs = problem.x_scale
-    orbits = [CollocationOrbit(tau=pt.tau, nodes=pt.U * xs, period_s=pt.T, param=pt.p, ncol=eng.m)
-              for pt in pts]
+    orbits = [_orbit(problem, eng, pt) for pt in pts]
     sp_objs = [SpecialPoint(label=lab, param=pt.p, measure=pt.xmax, period_s=pt.T, index=idx,
                             x=pt.U[0] * xs, values=pt.mult) for lab, pt, idx in special]
     s = [0.0]
