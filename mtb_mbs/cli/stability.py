@@ -49,8 +49,8 @@ def register(subparsers) -> None:
     s.add_argument("--cycle-method", choices=("collocation", "shooting"), default="collocation",
                    help="periodic orbits of --continuation: orthogonal collocation with adaptive mesh "
                         "(default) or shooting")
-    s.add_argument("--ntst", type=int, default=60, metavar="N",
-                   help="collocation: mesh intervals per period (>= 2; default 60)")
+    s.add_argument("--ntst", type=int, default=40, metavar="N",
+                   help="collocation: mesh intervals per period (>= 2; default 40)")
     s.add_argument("--max-wall-s", type=float, default=300.0, metavar="S",
                    help="budget of each continuation in seconds (> 0): when exhausted it stops and "
                         "reports the partial branch (default 300)")
@@ -287,7 +287,7 @@ def cycles(model_name, params, v_kmh_list, model_options, control="none", gain=0
 
 
 def continuation(model_name, params, model_options, v_max_kmh, v_min_kmh, control="none", *,
-                 cycle_method: str = "collocation", ntst: int = 60, max_wall_s: float = 300.0,
+                 cycle_method: str = "collocation", ntst: int = 40, max_wall_s: float = 300.0,
                  branches: dict | None = None) -> dict:
     """``--continuation``: Branch.to_dict() of the equilibria (v_max → v_min)
     and of the cycles from the highest Hopf point (open loop only), by

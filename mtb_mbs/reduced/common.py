@@ -303,6 +303,11 @@ class QuarterModel(SteadyStateCache):
     #: rows per call of rates_and_jacobian in rhs_jacobian_batch (its J is dense in the rows)
     CHUNK = 32
 
+    def jacobian(self, x, v_v, u_B=None):
+        """A = ∂ẋ/∂x (3, 3) at one state, exact (:meth:`rhs_jacobian_batch`);
+        used by ``stability.jacobian.system_jacobian`` for every linear analysis."""
+        return self.rhs_jacobian_batch(np.asarray(x, dtype=float).reshape(3, 1), v_v, u_B)[1][0]
+
     def steady_state(self, v_v, x_guess=None):
         """Quasi-steady state (α0, 0, φ0) at v_v (Newton, MODEL §7)."""
         v = check_velocity(v_v)

@@ -71,7 +71,7 @@ class Collocation:
     every ``adapt_every`` continuation steps (0: fixed uniform mesh);
     ``uniform`` is the floor of the monitor function (share of a uniform
     mesh, see :mod:`mtb_mbs.stability.mesh`)."""
-    ntst: int = 60
+    ntst: int = 40
     ncol: int = 4
     adapt_every: int = 3
     uniform: float = 0.05
