@@ -39,11 +39,11 @@ def bifurcation_diagram():
     eq = continue_equilibria(pb, 30 * KMH, 0.5 * KMH, ContinuationOptions(ds=0.2, ds_max=1.0))
     t1 = time.perf_counter()
     H = max(eq.of("H"), key=lambda h: h.param)
-    cb = continue_cycles(pb, options=ContinuationOptions(ds=0.5, ds_max=8.0, max_steps=150,
-                                                         rtol=1e-9, p_min=0.1), from_hopf=H)
+    cb = continue_cycles(pb, options=ContinuationOptions(ds=0.5, ds_max=1.0, max_steps=1000,
+                                                         p_min=0.1), from_hopf=H)
     t2 = time.perf_counter()
-    print(f"equilibria: {len(eq)} points in {t1 - t0:.2f} s; cycles: {len(cb)} points in "
-          f"{t2 - t1:.1f} s ({cb.stop_reason})")
+    print(f"equilibria: {len(eq)} points in {t1 - t0:.2f} s; cycles (collocation): {len(cb)} "
+          f"points in {t2 - t1:.2f} s ({cb.stop_reason})")
     for b in (eq, cb):
         for sp in b.special_points():
             print(f"  {b.kind:11s} {sp['label']:4s} v = {sp['v_kmh']:8.3f} km/h "
