@@ -78,6 +78,13 @@ def remesh(tau: np.ndarray, U: np.ndarray, m: int, *, N_new: int | None = None,
     return new, U_new, outs
 
 
+def imbalance(tau: np.ndarray, U: np.ndarray, m: int, uniform: float = 0.05) -> float:
+    """max_j ∫_j ω / mean_j ∫_j ω: 1 on an equidistributed mesh; large when the
+    solution's sharp features have moved away from where the mesh is fine."""
+    q = monitor(tau, U, m, uniform) * np.diff(tau)
+    return float(q.max() / q.mean())
+
+
 def error_estimate(tau: np.ndarray, U: np.ndarray, m: int) -> float:
     """max_j h_j^{m+1} |u^{(m+1)}|_j (scaled units): an estimate of the
     largest local collocation error (up to the scheme's constant)."""

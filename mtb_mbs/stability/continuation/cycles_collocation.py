@@ -47,13 +47,19 @@ from mtb_mbs.stability.continuation.options import ContinuationOptions
 from mtb_mbs.stability.continuation.problem import ContinuationError, ContinuationProblem
 from mtb_mbs.stability.continuation.corrector import _NoConvergence
 from mtb_mbs.stability.continuation.detection import _detect, _ns_test, _pd_test, _split_multipliers
-from mtb_mbs.stability.mesh import remesh
+from mtb_mbs.stability.mesh import imbalance, remesh
 
 
 #: step acceptance: corrector distance from the predictor (units of Δs) and
 #: angle between consecutive tangents
 MAX_CORR = 0.3
 MAX_TURN_DEG = 30.0
+#: mesh adaptation also between the regular ones when an interval carries more
+#: than this multiple of the mean share of the monitor integral, or when the
+#: trivial Floquet multiplier (exactly 1 for the exact orbit: a measure of the
+#: discretization error) is off by more than TRIVIAL_TOL
+MAX_IMBALANCE = 1.5
+TRIVIAL_TOL = 1e-6
 
 
 class BudgetExhausted(RuntimeError):
@@ -694,7 +700,9 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
             if new.T > T_max:
                 reason = f"period bound period_max_s = {T_max:g} s"
                 break
-            if disc.adapt_every and steps % disc.adapt_every == 0:
+            if disc.adapt_every and (steps % disc.adapt_every == 0
+                                     or abs(new.trivial - 1.0) > TRIVIAL_TOL
+                                     or imbalance(new.tau, new.U, eng.m, disc.uniform) > MAX_IMBALANCE):
                 try:
                     pts[-1] = eng.adapt(new)
                 except _Fail:
@@ -822,6 +830,7 @@ def _branch(problem, eng, pts, special, reason, wall):
                 measure_name=f"max/min {problem.measure_name}", stop_reason=reason)
     br.orbits = orbits
     br.stats = {"wall_s": wall, "rhs_jacobian_calls": eng.ev.calls, "rhs_calls": eng.ev.f_calls,
+                "max_trivial_error": float(max(abs(pt.trivial - 1.0) for pt in pts)),
                 "linear_solves": eng.solves,
                 "ntst": eng.N, "ncol": eng.m}
     return br
