@@ -260,9 +260,10 @@ def test_exhausted_budget_returns_the_partial_branch():
     end the continuation with the message and the points so far, for both
     engines (shooting on the dry ζ = 0.2 % branch that did not finish)."""
     pb, (h_hi, _) = hopf_points(minimal("dry", 0.002))
-    for method, budget in (("collocation", 0.05), ("shooting", 1.0)):
-        o = ContinuationOptions(ds=0.5, ds_max=8.0, max_steps=1000, p_min=0.1, max_wall_s=budget,
-                                progress=False)
+    # budgets that let the first orbit converge but not the branch (thousands of small steps)
+    for method, budget, ds_max in (("collocation", 0.5, 0.02), ("shooting", 2.0, 8.0)):
+        o = ContinuationOptions(ds=0.02, ds_max=ds_max, max_steps=100000, p_min=0.1,
+                                max_wall_s=budget, progress=False)
         t0 = time.perf_counter()
         with pytest.warns(RuntimeWarning, match="wall-time budget"):
             cb = continue_cycles(pb, options=o, from_hopf=h_hi, method=method)

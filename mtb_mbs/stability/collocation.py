@@ -109,20 +109,6 @@ def node_times(tau: np.ndarray, m: int) -> np.ndarray:
     return np.concatenate([t, [tau[-1]]])
 
 
-def at_collocation_points(U: np.ndarray, sch: Scheme) -> np.ndarray:
-    """Values of the piecewise polynomial at the Gauss points, (N m, n)."""
-    N = (U.shape[0] - 1) // sch.m
-    blocks = U[node_index(N, sch.m)]                       # (N, m+1, n)
-    return np.einsum("ki,jin->jkn", sch.L, blocks).reshape(N * sch.m, U.shape[1])
-
-
-def derivative_at_collocation_points(U: np.ndarray, sch: Scheme, h: np.ndarray) -> np.ndarray:
-    """du/dτ at the Gauss points, (N m, n)."""
-    N = h.size
-    blocks = U[node_index(N, sch.m)]
-    return (np.einsum("ki,jin->jkn", sch.D, blocks) / h[:, None, None]).reshape(N * sch.m, U.shape[1])
-
-
 def evaluate_piecewise(tau: np.ndarray, U: np.ndarray, m: int, t) -> np.ndarray:
     """u(t) of the piecewise polynomial (mesh ``tau``, nodes U (N m + 1, n)) at
     times t ∈ [0, 1] (periodic wrap), (len(t), n)."""

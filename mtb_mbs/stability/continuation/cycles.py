@@ -5,7 +5,6 @@ BPC detected; Floquet multipliers from the monodromy matrix); see
 from __future__ import annotations
 
 import time
-import warnings
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -13,12 +12,15 @@ from scipy.integrate import solve_ivp
 
 from mtb_mbs.stability.branch import Branch, SpecialPoint
 from mtb_mbs.stability.continuation.corrector import _NoConvergence, _constraint, _mp_update, _predict
-from mtb_mbs.stability.continuation.detection import _detect, _ns_test, _pd_test, _split_multipliers
+from mtb_mbs.stability.continuation.detection import (_detect, _drop_neutral_saddles, _ns_test,
+                                                      _pd_test, _split_multipliers)
 from mtb_mbs.stability.continuation.options import ContinuationOptions
 from mtb_mbs.stability.continuation.problem import ContinuationError, ContinuationProblem
 from mtb_mbs.stability.continuation.cycles_collocation import (BudgetExhausted, Collocation,
                                                                continue_cycles_collocation,
-                                                               progress_bar)
+                                                               budget_reason, orbit_guess,
+                                                               parameter_bounds, progress_bar,
+                                                               warn_partial)
 
 
 @dataclass
@@ -196,10 +198,7 @@ def continue_cycles_shooting(problem: ContinuationProblem, v_start: float | None
         if v_start is None:
             raise ContinuationError("continue_cycles: v_start is required with orbit=")
         p0 = float(v_start)
-        if hasattr(orbit, "x_section"):
-            x0, T0 = np.asarray(orbit.x_section, float), float(orbit.period_s)
-        else:
-            x0, T0 = np.asarray(orbit[0], float), float(orbit[1])
+        x0, T0 = orbit_guess(orbit)
         u0 = x0 / xs
         fu = problem.f(x0, p0) / xs
         g = fu / np.linalg.norm(fu)
@@ -209,12 +208,7 @@ def continue_cycles_shooting(problem: ContinuationProblem, v_start: float | None
     problem.check_p(p0, "start parameter")
     if not (T0 > 0 and np.isfinite(T0)):
         raise ContinuationError(f"start period {T0!r}: must be finite > 0")
-    p_lo = max(o.p_min, problem.p_bounds[0])
-    p_hi = min(o.p_max, problem.p_bounds[1])
-    width = p_hi - p_lo
-    h_lo, h_hi = problem.p_bounds
-    if np.isfinite(width):
-        h_lo, h_hi = max(h_lo, p_lo - width), min(h_hi, p_hi + width)
+    p_lo, p_hi, h_lo, h_hi = parameter_bounds(problem, o)
     T_max = 20.0 * T0 if o.period_max_s is None else float(o.period_max_s)
     sh = _Shooting(problem, T0, o, bounds=(h_lo, h_hi), T_max=2.0 * T_max,
                    deadline=t_start + float(o.max_wall_s))
@@ -340,11 +334,7 @@ def continue_cycles_shooting(problem: ContinuationProblem, v_start: float | None
                     pts.append(pt)
                     reason = "amplitude -> 0: Hopf point reached"
                     break
-                for label, pt, idx in found:
-                    if label == "NS" and not np.any((np.abs(pt.mult.imag) > 1e-8)
-                                                    & (np.abs(np.abs(pt.mult) - 1) < 1e-2)):
-                        continue         # a real pair with μ_i μ_j = 1 (neutral saddle), not NS
-                    special.append((label, pt, idx))
+                special += _drop_neutral_saddles(found)
             pts.append(new)
             bar.update(1)
             if amp(new) < amp_stop and amp(new) < amp(cur):
@@ -355,12 +345,10 @@ def continue_cycles_shooting(problem: ContinuationProblem, v_start: float | None
             elif new.iters > 9:
                 ds = max(ds * 0.7, o.ds_min)
     except BudgetExhausted:
-        reason = (f"wall-time budget max_wall_s = {o.max_wall_s:g} s exhausted after {len(pts)} "
-                  f"points ({problem.param_name} = {p_of(pts[-1]):.6g}): partial branch")
+        reason = budget_reason(o.max_wall_s, len(pts), problem.param_name, p_of(pts[-1]))
     finally:
         bar.close()
-    if "budget" in reason:
-        warnings.warn(f"continue_cycles: {reason}", RuntimeWarning, stacklevel=3)
+    warn_partial(reason)
     U = np.array([pt.z[:n] * xs for pt in pts])
     P = np.array([p_of(pt) for pt in pts])
     Tarr = np.array([pt.z[n] * sh.Ts for pt in pts])

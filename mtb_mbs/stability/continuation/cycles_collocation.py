@@ -46,7 +46,8 @@ from mtb_mbs.stability.collocation import (collocation_residual, evaluate_piecew
 from mtb_mbs.stability.continuation.options import ContinuationOptions
 from mtb_mbs.stability.continuation.problem import ContinuationError, ContinuationProblem
 from mtb_mbs.stability.continuation.corrector import _NoConvergence
-from mtb_mbs.stability.continuation.detection import _detect, _ns_test, _pd_test, _split_multipliers
+from mtb_mbs.stability.continuation.detection import (_detect, _drop_neutral_saddles, _ns_test,
+                                                      _pd_test, _split_multipliers)
 from mtb_mbs.stability.mesh import imbalance, remesh
 
 
@@ -521,6 +522,41 @@ class _Engine:
 # ---------------------------------------------------------------------------
 # the algorithm
 # ---------------------------------------------------------------------------
+def budget_reason(max_wall_s, n_points, name, p) -> str:
+    return (f"wall-time budget max_wall_s = {max_wall_s:g} s exhausted after {n_points} points "
+            f"({name} = {p:.6g}): partial branch")
+
+
+def warn_partial(reason: str):
+    """A RuntimeWarning when the continuation stopped on its budget."""
+    if reason.endswith("partial branch"):
+        warnings.warn(f"continue_cycles: {reason}", RuntimeWarning, stacklevel=4)
+
+
+def parameter_bounds(problem: ContinuationProblem, o: ContinuationOptions):
+    """(p_lo, p_hi) the window where the branch may run (options ∩ problem)
+    and (h_lo, h_hi) the hard bounds of Newton iterates: the problem's range
+    and the window widened by its width."""
+    p_lo = max(o.p_min, problem.p_bounds[0])
+    p_hi = min(o.p_max, problem.p_bounds[1])
+    width = p_hi - p_lo
+    h_lo, h_hi = problem.p_bounds
+    if np.isfinite(width):
+        h_lo, h_hi = max(h_lo, p_lo - width), min(h_hi, p_hi + width)
+    return p_lo, p_hi, h_lo, h_hi
+
+
+def orbit_guess(orbit):
+    """(x0, T) of an orbit guess: a CollocationOrbit (x0 its state at τ = 0;
+    the collocation engine uses the whole orbit), a PeriodicOrbit (section
+    point, period) or a tuple (x0, T)."""
+    if isinstance(orbit, CollocationOrbit):
+        return np.asarray(orbit.nodes[0], float), float(orbit.period_s)
+    if hasattr(orbit, "x_section"):
+        return np.asarray(orbit.x_section, float), float(orbit.period_s)
+    return np.asarray(orbit[0], float), float(orbit[1])
+
+
 def _orbit_from_integration(problem, x0, T0, p0, tau, m):
     """Nodes (scaled) of one period integrated from x0 at p0 (LSODA)."""
     xs = problem.x_scale
@@ -576,12 +612,7 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
         if v_start is None:
             raise ContinuationError("continue_cycles: v_start is required with orbit=")
         p0 = float(v_start)
-        if isinstance(orbit, CollocationOrbit):
-            T0 = float(orbit.period_s)
-        elif hasattr(orbit, "x_section"):
-            x0, T0 = np.asarray(orbit.x_section, float), float(orbit.period_s)
-        else:
-            x0, T0 = np.asarray(orbit[0], float), float(orbit[1])
+        x0, T0 = orbit_guess(orbit)
     else:
         raise ContinuationError("continue_cycles: give from_hopf= or orbit= (with v_start)")
     problem.check_p(p0, "start parameter")
@@ -590,13 +621,7 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
     T_max = 20.0 * T0 if period_max_s is None else float(period_max_s)
     if not (T_max > T0):
         raise ContinuationError(f"period_max_s = {period_max_s!r}: must exceed the start period {T0:g} s")
-    p_lo = max(o.p_min, problem.p_bounds[0])
-    p_hi = min(o.p_max, problem.p_bounds[1])
-    # hard bounds of the Newton iterates: the problem's range and the window widened by its width
-    width = p_hi - p_lo
-    h_lo, h_hi = problem.p_bounds
-    if np.isfinite(width):
-        h_lo, h_hi = max(h_lo, p_lo - width), min(h_hi, p_hi + width)
+    p_lo, p_hi, h_lo, h_hi = parameter_bounds(problem, o)
     eng = _Engine(problem, disc, o, T0, h_lo, h_hi, 2.0 * T_max, t_start + float(max_wall_s))
     # ---- first point
     mesh0 = eng.mesh(tau0)
@@ -684,11 +709,7 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
                 special.append(("H", eng.hopf_point(cur, pt, amp(cur), amp(pt)), idx))
                 reason = "amplitude -> 0: Hopf point reached"
                 break
-            for label, pt, idx in found:
-                if label == "NS" and not np.any((np.abs(pt.mult.imag) > 1e-8)
-                                                & (np.abs(np.abs(pt.mult) - 1) < 1e-2)):
-                    continue     # a real pair with μ_i μ_j = 1 (neutral saddle), not NS
-                special.append((label, pt, idx))
+            special += _drop_neutral_saddles(found)
             pts.append(new)
             bar.update(1)
             bar.set_postfix_str(f"{problem.param_name}={new.p:.5g} amp={amp(new):.4g} ds={ds:.3g}",
@@ -712,12 +733,10 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
             elif new.iters > 5:
                 ds = max(ds * 0.6, o.ds_min)
     except BudgetExhausted:
-        reason = (f"wall-time budget max_wall_s = {max_wall_s:g} s exhausted after {len(pts)} points "
-                  f"({problem.param_name} = {pts[-1].p:.6g}): partial branch")
+        reason = budget_reason(max_wall_s, len(pts), problem.param_name, pts[-1].p)
     finally:
         bar.close()
-    if reason.endswith("partial branch"):
-        warnings.warn(f"continue_cycles: {reason}", RuntimeWarning, stacklevel=2)
+    warn_partial(reason)
     return _branch(problem, eng, pts, special, reason, time.perf_counter() - t_start)
 
 
@@ -759,12 +778,7 @@ def solve_orbit(problem: ContinuationProblem, p: float, orbit, *, method: Colloc
     disc = method or Collocation()
     problem.check_p(p, "parameter")
     xs = problem.x_scale
-    if isinstance(orbit, CollocationOrbit):
-        T0 = float(orbit.period_s)
-    elif hasattr(orbit, "x_section"):
-        x0, T0 = np.asarray(orbit.x_section, float), float(orbit.period_s)
-    else:
-        x0, T0 = np.asarray(orbit[0], float), float(orbit[1])
+    x0, T0 = orbit_guess(orbit)
     if not (np.isfinite(T0) and T0 > 0):
         raise ContinuationError(f"orbit guess: period {T0!r} must be finite > 0")
     eng = _Engine(problem, disc, o, T0, *problem.p_bounds, 20.0 * T0,

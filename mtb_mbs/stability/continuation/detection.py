@@ -90,3 +90,12 @@ def _split_multipliers(M, fx0):
     k = int(cand[np.argmin(np.abs(w[cand] - 1.0))])
     rest = np.delete(w, k)
     return w[k], rest[np.argsort(-np.abs(rest))]
+
+
+def _drop_neutral_saddles(found):
+    """Detected points without the "NS" sign changes of Π(μ_i μ_j − 1) that come
+    from a real pair with μ_i μ_j = 1 (a neutral saddle, not a Neimark–Sacker
+    point: no complex pair on the unit circle)."""
+    return [(label, pt, idx) for label, pt, idx in found
+            if label != "NS" or np.any((np.abs(pt.mult.imag) > 1e-8)
+                                       & (np.abs(np.abs(pt.mult) - 1) < 1e-2))]
