@@ -2,8 +2,9 @@
 
 Analytic checks on Hopf normal forms written here (amplitude, period, Floquet
 multipliers, fold of cycles at the analytic parameter), then the minimal model
-with a low-damping variant (docs/model_reduced.md §4: ζ = 0.2 %, steep2, two
-Hopf points): the equilibrium branch's H points against the sweep + Brent
+of the reference brake with the steep characteristic steep2 at the reference
+damping ζ = 1 % (docs/model_reduced.md §4: two Hopf points, 15.06 / 1.60 km/h;
+the earlier reference needed ζ = 0.2 % for them): the equilibrium branch's H points against the sweep + Brent
 method of ``hopf.find_hopf_points``, the cycle branch from the upper Hopf
 point to the lower one, its amplitude against long time simulations, its
 stability (supercritical) and the trivial Floquet multiplier.
@@ -13,7 +14,7 @@ import json
 import numpy as np
 import pytest
 
-from mtb_mbs.stability.continuation import (ContinuationError, ContinuationOptions,
+from mtb_mbs.stability.continuation import (Collocation, ContinuationError, ContinuationOptions,
                                             ContinuationProblem, continue_cycles,
                                             continue_equilibria)
 
@@ -172,14 +173,15 @@ def test_bad_options_and_start_raise():
 
 
 # --------------------------------------------------------------------------
-# minimal model, low-damping variant with two Hopf points
+# minimal model, steep2 at the reference damping: two Hopf points
 # --------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def minimal_steep2():
     from mtb_mbs.model.params import load_params
     from mtb_mbs.reduced import make_model
-    return make_model("minimal", load_params(overrides={"friction.characteristic": "steep2",
-                                                         "damping.modal_damping_ratio": 0.002}))
+    p = load_params(overrides={"friction.characteristic": "steep2"})
+    assert p.damping.modal_damping_ratio == 0.01
+    return make_model("minimal", p)
 
 
 @pytest.fixture(scope="module")
@@ -192,8 +194,11 @@ def eq_branch(minimal_steep2):
 def cycle_branch(eq_branch):
     pb, eq = eq_branch
     H = max(eq.of("H"), key=lambda h: h.param)
-    o = ContinuationOptions(ds=0.5, ds_max=8.0, max_steps=120, rtol=1e-9, p_min=0.1)
-    return continue_cycles(pb, options=o, from_hopf=H)
+    # the reference lever arm l_y = 0.337 m gives cycles of up to 44 mrad (Δy = l_x α ≈ y_h) over a
+    # window 15.1 -> 1.6 km/h (132 points): 80 mesh intervals keep the collocation's discretization error
+    # (the trivial multiplier's distance from 1) at 3e-8 along the branch (40 intervals: 2.3e-6)
+    o = ContinuationOptions(ds=0.5, ds_max=8.0, max_steps=200, rtol=1e-9, p_min=0.1)
+    return continue_cycles(pb, options=o, from_hopf=H, method=Collocation(ntst=80))
 
 
 def test_equilibrium_branch_hopf_points_match_sweep(minimal_steep2, eq_branch):
@@ -259,18 +264,32 @@ def test_cycle_amplitude_matches_time_simulation(minimal_steep2, cycle_branch, v
 
 
 def test_cli_continuation_json(capsys):
-    """`mtb-mbs stability --continuation --json`: reference minimal model,
-    stable everywhere (docs/model_reduced.md §4): one stable equilibrium
-    branch without special points, no cycle branch."""
+    """`mtb-mbs stability --continuation --json` on the reference minimal model
+    (dry, ζ = 1 %; docs/model_reduced.md §4: Hopf pair ≈ 19 / 4 km/h): the
+    equilibrium branch carries the two Hopf points of the velocity sweep
+    (the JSON's "hopf"), is unstable exactly between them, and the cycle branch
+    from the upper one is stable (supercritical) and ends at the lower one."""
     from mtb_mbs.cli import main
     assert main(["stability", "--model", "minimal", "--v-max-kmh", "30", "--n", "10",
                  "--continuation", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     c = d["continuation"]
-    assert "cycles" not in c
     eq = c["equilibria"]
-    assert eq["special_points"] == [] and all(eq["stable"])
     assert abs(eq["v_kmh"][0] - 30) < 1e-9 and abs(eq["v_kmh"][-1] - 0.5) < 1e-9
+    hs = sorted((sp for sp in eq["special_points"] if sp["label"] == "H"), key=lambda sp: -sp["v_kmh"])
+    assert [sp["label"] for sp in eq["special_points"]] == ["H", "H"]
+    assert [h["kind"] for h in d["hopf"]] == ["loss", "regain"]
+    for sp, h in zip(hs, d["hopf"]):
+        assert abs(sp["v_kmh"] - h["v_kmh"]) < 0.05
+    v, st = np.array(eq["v_kmh"]), np.array(eq["stable"])
+    hi, lo = hs[0]["v_kmh"], hs[1]["v_kmh"]
+    assert np.all(st[(v > hi + 0.05) | (v < lo - 0.05)]) and not np.any(st[(v < hi - 0.05) & (v > lo + 0.05)])
+    cy = c["cycles"]
+    assert cy["stop_reason"].startswith("amplitude -> 0")
+    ends = [sp for sp in cy["special_points"] if sp["label"] == "H"]
+    assert len(ends) == 1 and abs(ends[0]["v_kmh"] - lo) < 0.05
+    assert all(cy["stable"][:-1])
+    assert np.all(np.array(cy["v_kmh"]) <= hi + 1e-6) and np.all(np.array(cy["v_kmh"]) >= lo - 1e-6)
 
 
 def test_period_doubling_of_a_cycle_analytic():
@@ -304,7 +323,11 @@ def test_period_doubling_of_a_cycle_analytic():
 def test_named_parameter_damping_ratio(minimal_steep2):
     """Freed parameter damping.modal_damping_ratio at 12 km/h: the Hopf point
     in ζ is where the critical pair of the model built with that ζ has zero real
-    part; below it the equilibrium is unstable."""
+    part; below it the equilibrium is unstable.  Its value is the energy
+    balance of the falling friction against the modal damper (closed form as in
+    tests/test_reduced_models.py): −F_N0 g'(v) l_y² = d_T = 2 ζ I_P ω_f, i.e.
+    ζ_H = −F_N0 g'(v) l_y² / (2 I_P ω_f), g(v) = μ(v) v/√(v² + ε²); the weak EM
+    coupling is neglected (2 %)."""
     from mtb_mbs.model.params import load_params
     from mtb_mbs.reduced import make_model
     from mtb_mbs.stability import eigen_analysis
@@ -312,9 +335,15 @@ def test_named_parameter_damping_ratio(minimal_steep2):
     v = 12 * KMH
     pb = ContinuationProblem.named_parameter(lambda q: make_model("minimal", q), p,
                                              "damping.modal_damping_ratio", v, p_bounds=(0.0, 1.0))
-    eq = continue_equilibria(pb, 0.01, 0.001, ContinuationOptions(ds=0.1, ds_max=0.5))
+    eq = continue_equilibria(pb, 0.05, 0.005, ContinuationOptions(ds=0.1, ds_max=0.5))
     hs = eq.of("H")
-    assert len(hs) == 1 and 0.002 < hs[0].param < 0.01
+    m = minimal_steep2
+    law, eps = m.core.law, m.core.eps_v_m_per_s
+    r = np.hypot(v, eps)
+    g1 = law.dmu_dv(v) * v / r + law.mu(v) * eps ** 2 / r ** 3
+    F_N0 = m.evaluate(m.steady_state(v)[:, None], v).F_N[0]
+    zeta_energy = -np.sum(F_N0 * g1 * m.lever_arms()[:, 1] ** 2) / (2 * m.I_P * 2 * np.pi * m.mech.f_mode_hz)
+    assert len(hs) == 1 and hs[0].param == pytest.approx(zeta_energy, rel=0.02)
     z = hs[0].param
     for dz, sign in ((-1e-4, 1), (1e-4, -1)):
         q = load_params(overrides={"friction.characteristic": "steep2",
