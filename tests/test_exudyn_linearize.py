@@ -59,8 +59,11 @@ def test_jacobian_flux_rows_match_core(model):
 
 def test_predicted_growth_rate_and_frequency_match_simulation():
     """In the unstable window of the constant_velocity scenario (no lateral friction, steep2,
-    7 km/h) the critical eigenvalue predicts the simulated growth rate (±5 %; measured 0.6 %) and
-    frequency (±0.2 %: zero crossings on the 1 ms output grid over ≈1.4 s; measured 3e-7)."""
+    7 km/h) the critical eigenvalue predicts the simulated growth rate (±5 %; measured 0.04 %) and
+    frequency (±0.2 %: zero crossings on the 1 ms output grid over ≈1.4 s; measured 3e-4).
+    Linear regime: with the reference lever arm l_y = 0.337 m the pair grows at ≈ 2.9 1/s, so the
+    start amplitude is 1e-5 rad (0.8 mrad after 1.5 s; from 2e-4 it reached 14 mrad, where the air gap's
+    nonlinearity lowers the frequency by 0.2 %)."""
     sc = load_scenario("constant_velocity")
     v = sc.manoeuvre.v0_m_s
     m = build_model(sc.params, Drive(v0_m_s=v, u_on_V=sc.params.supply.u_B_V))
@@ -71,7 +74,7 @@ def test_predicted_growth_rate_and_frequency_match_simulation():
     k = int(np.argmin(np.abs(w - lam)))
     vk = V[:, k] / V[np.argmax(np.abs(V[:12, k])), k]   # phase: displacement part real-dominant
     vec = np.real(vk) / np.abs(vk[2:12:3]).max()
-    x_init = lin.x0 + 2e-4 * vec
+    x_init = lin.x0 + 1e-5 * vec
     T = 1.5
     sc2 = dataclasses.replace(sc, manoeuvre=dataclasses.replace(sc.manoeuvre, duration_s=T, perturbation_yaw_rad=0.0),
                               solver=dataclasses.replace(sc.solver, rtol=1e-8, atol=1e-11))
