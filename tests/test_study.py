@@ -34,13 +34,15 @@ def by_value(res, key):
 # ------------------------------------------------------------------ physics
 
 def test_stiffer_beams_raise_the_frame_mode_and_the_model_follows(tmp_path):
+    """Track-rod bending stiffness 0.5 ... 4 x the reference (tube 88.9 x 4.5, I = 1.065e-6 m⁴;
+    connecting beams at the reference SHS 90 x 90 x 4, I = 1.70e-6 m⁴)."""
     res = run(tmp_path, """
         [study]
         model = "minimal"
         velocities_kmh = [60.0, 20.0]
         [grid]
-        frame.track_rod.I_m4 = [1.4e-7, 2.82e-7, 5.6e-7, 1.1e-6]
-        frame.conn_beam.I_m4 = [4.71e-7]
+        frame.track_rod.I_m4 = [5.3e-7, 1.065e-6, 2.13e-6, 4.26e-6]
+        frame.conn_beam.I_m4 = [1.70e-6]
     """)
     rs = by_value(res, "frame.track_rod.I_m4")
     f = np.array([r["frame_mode_hz"] for r in rs])
@@ -133,7 +135,7 @@ RESUME = """
     model = "minimal"
     velocities_kmh = {from = 30.0, to = 2.0, n = 5}
     [grid]
-    damping.modal_damping_ratio = [0.002, 0.004, 0.006, 0.008]
+    damping.modal_damping_ratio = [0.01, 0.02, 0.03, 0.04]
 """
 
 
@@ -214,7 +216,7 @@ def test_failed_variant_is_reported_not_fatal(tmp_path, monkeypatch):
     orig = runner._reduced_sweep
 
     def fail_some(study, p):
-        if p.damping.modal_damping_ratio == 0.004:
+        if p.damping.modal_damping_ratio == 0.02:
             raise RuntimeError("quasi-steady state not found")
         return orig(study, p)
 
@@ -257,11 +259,13 @@ def test_outputs_summary_and_plots(tmp_path):
     assert [r["name"] for r in js["variants"]] == [v.name for v in res.study.variants]
     for name in ("max_real_vs_velocity.png", "stability_map.png", "frame_mode.png"):
         assert (out / name).read_bytes()[:4] == b"\x89PNG"
-    # the lowest damping (0.2 %) has the published Hopf pair of "dry", the others none
+    # the reference damping (1 %) has the Hopf pair of "dry" (18.99 / 4.12 km/h, docs/model_reduced.md §4);
+    # the others lie above its critical damping ratio 1.67 % and have none
     r0 = js["variants"][0]
     assert len(r0["hopf_v_kmh"]) == 2 and r0["unstable_ranges_kmh"]
     lo, hi = r0["unstable_ranges_kmh"][0]
     assert lo == pytest.approx(min(r0["hopf_v_kmh"]), abs=1.0)
+    assert all(r["hopf_v_kmh"] == [] and r["unstable_ranges_kmh"] == [] for r in js["variants"][1:])
 
 
 def test_unstable_ranges_interpolate_the_zero_crossings():
@@ -370,7 +374,7 @@ def test_cli_table_json_and_exit_code(tmp_path, capsys):
     out = tmp_path / "o"
     assert main(["study", str(path), "-o", str(out), "--no-progress"]) == 0
     text = capsys.readouterr().out
-    assert "modal_damping_ratio=0.002" in text and "Hopf" in text and "computed 4" in text
+    assert "modal_damping_ratio=0.01" in text and "Hopf" in text and "computed 4" in text
     assert main(["study", str(path), "-o", str(out), "--json"]) == 0
     js = json.loads(capsys.readouterr().out)
     assert len(js["loaded"]) == 4 and not js["computed"]
