@@ -100,11 +100,13 @@ def test_time_history_comparison_detects_a_wrong_model():
 
 @pytest.mark.slow
 def test_chain_ends_in_the_full_model_and_lateral_friction_damps():
-    """Brake frame model -> full model one difference at a time (ζ = 0.3 %):
-    the last two steps equal MbsModel (eigenvalues, steady states); without
-    lateral friction the full model is unstable at 10 km/h, lateral friction
-    damps the frame mode the more the lower the velocity (∝ μF_N/v)."""
-    res, steps, fm = V.run_chain({V.ZETA: 0.003}, velocities_kmh=(3.0, 10.0, 35.0),
+    """Brake frame model -> full model one difference at a time, on the reference
+    set (ζ = 1 %, dry; before the re-calibration this needed ζ = 0.3 %): the last
+    two steps equal MbsModel (eigenvalues, steady states); without lateral
+    friction the full model is unstable at 10 km/h, lateral friction damps the
+    frame mode the more the lower the velocity (∝ μF_N/v: the dry law's μ(v)/v
+    ratio between 3 and 10 km/h is 4.1)."""
+    res, steps, fm = V.run_chain({}, velocities_kmh=(3.0, 10.0, 35.0),
                                  grid_kmh=velocity_grid_kmh(40.0, 2.0, 8), label="test")
     bad = [c for c in res.checks if not c.passed]
     assert not bad, V.format_table(bad)
