@@ -174,14 +174,15 @@ def _zeta_closed_form(v_kmh: float, zeta: float) -> float:
 
 @pytest.mark.slow
 def test_probability_interval_covers_the_exact_probability(tmp_path):
-    """Minimal model, ζ ~ U(0.1 %, 0.8 %): at every velocity the critical pair is
+    """Minimal model, ζ ~ U(0.5 %, 2.5 %) (around the reference brake's critical ζ: dry 1.67 % at
+    10 km/h, docs/model_reduced.md §4; U(0.1 %, 0.8 %) before the re-calibration): at every velocity the critical pair is
     unstable iff ζ < ζ_crit(v) (max Re λ falls with ζ, test_study), so a sample is
     unstable in a band iff ζ < max ζ_crit over the band's velocities and the exact
     probability is (ζ* − a) / (b − a). ζ_crit is the model's own root of Re λ = 0;
     it is the closed-form falling-friction balance up to the weak electromagnetic
     coupling (MODEL §4: a few %). The study's intervals must cover the exact values."""
     v = [20.0, 16.0, 12.0, 10.0, 8.0, 6.0, 4.0]
-    a, b = 0.001, 0.008
+    a, b = 0.005, 0.025
     zc = {x: _zeta_crit(x) for x in v}
     for x in (20.0, 12.0, 4.0):
         assert zc[x] == pytest.approx(_zeta_closed_form(x, zc[x]), rel=0.07)
