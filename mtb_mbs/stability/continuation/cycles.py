@@ -325,8 +325,13 @@ def continue_cycles_shooting(problem: ContinuationProblem, v_start: float | None
                 found = _detect(tests, cur, new, len(pts) - 1, lambda d: step_from(cur, d), ds,
                                 p_of, o.refine_tol)
                 a_max = max(amp(q) for q in pts)
+                # a Hopf end: the branch turns in p where the amplitude vanishes. A step may stop short of
+                # it (e.g. 4 % of the largest amplitude on the dry reference branch) and the corrector then
+                # retraces the branch (the same orbits, phase-shifted): also a fold reached with the
+                # amplitude falling, below a tenth of the branch's largest, ends the branch there
                 hopf_end = [(lab, pt, idx) for lab, pt, idx in found
-                            if lab in ("LPC", "BPC") and amp(pt) < max(10 * amp_stop, 0.02 * a_max)]
+                            if lab in ("LPC", "BPC") and (amp(pt) < max(10 * amp_stop, 0.02 * a_max)
+                                                          or (amp(pt) < 0.1 * a_max and amp(new) < amp(cur)))]
                 if hopf_end:
                     # the branch turns back into the equilibria: it ended at a Hopf point
                     _, pt, idx = min(hopf_end, key=lambda e: amp(e[1]))
