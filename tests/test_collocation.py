@@ -177,9 +177,10 @@ def hopf_points(model):
 
 @pytest.mark.slow
 def test_minimal_branch_matches_the_shooting_branch():
-    """steep2, ζ = 0.2 % (both engines run): amplitude (0.5 %), period and
-    multipliers of the collocation branch at the shooting branch's velocities."""
-    pb, (h_hi, h_lo) = hopf_points(minimal("steep2", 0.002))
+    """The reference minimal model (dry, ζ = 1 %: Hopf pair 18.99 / 4.12 km/h, pure-slip cycles up to
+    34 mrad, so both engines run; steep2 at ζ = 0.2 % before the re-calibration): amplitude (0.5 %),
+    period and multipliers of the collocation branch at the shooting branch's velocities."""
+    pb, (h_hi, h_lo) = hopf_points(minimal("dry", 0.01))
     sh = continue_cycles(pb, options=ContinuationOptions(ds=0.5, ds_max=8.0, max_steps=150, rtol=1e-9,
                                                          p_min=0.1, progress=False),
                          from_hopf=h_hi, method="shooting")
@@ -207,8 +208,9 @@ def test_minimal_branch_matches_the_shooting_branch():
 
 @pytest.fixture(scope="module")
 def stick_slip_branch():
-    """steep2 at ζ = 0.1 %: the cycles reach the sticking regime (ε_v = 1 mm/s)."""
-    model = minimal("steep2", 0.001)
+    """steep2 at the reference damping ζ = 1 % (Hopf pair 15.06 / 1.60 km/h; ζ = 0.1 % before the
+    re-calibration): the cycles reach the sticking regime (ε_v = 1 mm/s) between ≈ 9 and 2.7 km/h."""
+    model = minimal("steep2", 0.01)
     pb, (h_hi, h_lo) = hopf_points(model)
     cb = continue_cycles(pb, options=ContinuationOptions(ds=0.5, ds_max=1.0, max_steps=2000,
                                                          p_min=0.1, progress=False), from_hopf=h_hi)
