@@ -217,6 +217,27 @@ def test_equilibrium_branch_hopf_points_match_sweep(minimal_steep2, eq_branch):
     assert eq.stop_reason == "reached v_end" and abs(eq.param[-1] - 0.5 * KMH) < 1e-9
 
 
+def test_hopf_point_in_the_last_step_before_the_window_end():
+    """A Hopf point inside the step that overshoots v_end (the last point is then solved at v_end
+    itself) is refined between the two points actually evaluated: steep2 at ζ = 0.6 % from 40 km/h,
+    whose lower Hopf point (0.93 km/h) lies in the last step from 2.1 km/h. Every H is a zero of Re λ
+    of a freshly evaluated model and equals the sweep's (before: an H reported at 1.83 km/h, where
+    Re λ = +0.94 1/s)."""
+    from mtb_mbs.model.params import load_params
+    from mtb_mbs.reduced import make_model
+    from mtb_mbs.stability import eigen_analysis, find_hopf_points
+    m = make_model("minimal", load_params(overrides={"friction.characteristic": "steep2",
+                                                      "damping.modal_damping_ratio": 0.006}))
+    eq = continue_equilibria(ContinuationProblem.velocity(m), 40 * KMH, 0.5 * KMH,
+                             ContinuationOptions(ds=0.2, ds_max=1.0, progress=False))
+    hs = sorted(eq.of("H"), key=lambda h: -h.param)
+    ref = find_hopf_points(m, v_max_kmh=40, v_min_kmh=0.5, n=120)
+    assert len(hs) == len(ref) == 2
+    for h, r in zip(hs, ref):
+        assert abs(h.param - r.v_v) / KMH < 0.01
+        assert abs(eigen_analysis(m, h.param).crit_real) < 1e-4
+
+
 def test_cycle_branch_connects_the_hopf_points(eq_branch, cycle_branch):
     _, eq = eq_branch
     cb = cycle_branch

@@ -162,17 +162,38 @@ def continue_equilibria(problem: ContinuationProblem, v_start: float, v_end: flo
             # land exactly on the window end (natural-parameter corrector)
             p_end = p_hi if p_new > p_hi else p_lo
             frac = (p_end - p_of(cur)) / (p_new - p_of(cur))
+            landed = False
             if 0 < frac < 1:
                 try:
                     xg = (cur.z[:n] + frac * (new.z[:n] - cur.z[:n])) * s[:n]
                     xe = _newton_fixed_p(problem, p_end, xg, o.newton_tol, 4 * o.max_newton_iter)
                     new = make(np.concatenate([xe / s[:n], [p_end / s[n]]]), cur.tau, 0, cur.eig)
+                    landed = True
                 except (ContinuationError, np.linalg.LinAlgError):
                     pass
             reason = "reached v_end" if abs(p_end - v_end) < 1e-12 else "parameter bound"
             if o.detect:
-                special += _detect(tests, cur, new, len(pts) - 1, lambda d: step_from(cur, d),
-                                   frac * ds if 0 < frac < 1 else ds, p_of, o.refine_tol)
+                if landed:
+                    # the last point was solved at p_end, not reached by an arclength step: refine
+                    # between cur and it in the parameter itself (p linear in the step variable), so
+                    # that the bracket of the test functions is the one evaluated (an arclength step
+                    # of frac·ds need not reach p_end where the state changes fast, e.g. near standstill)
+                    p_c = p_of(cur)
+
+                    def step_end(d, cur=cur, new=new, p_c=p_c, p_end=p_end):
+                        t = d / ds
+                        xg = (cur.z[:n] + t * (new.z[:n] - cur.z[:n])) * s[:n]
+                        try:
+                            xe = _newton_fixed_p(problem, p_c + t * (p_end - p_c), xg, o.newton_tol,
+                                                 4 * o.max_newton_iter)
+                        except ContinuationError:
+                            raise _NoConvergence from None
+                        return make(np.concatenate([xe / s[:n], [(p_c + t * (p_end - p_c)) / s[n]]]),
+                                    cur.tau, 0, cur.eig)
+                    special += _detect(tests, cur, new, len(pts) - 1, step_end, ds, p_of, o.refine_tol)
+                else:
+                    special += _detect(tests, cur, new, len(pts) - 1, lambda d: step_from(cur, d), ds,
+                                       p_of, o.refine_tol)
             pts.append(new)
             break
         if o.detect:
