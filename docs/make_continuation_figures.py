@@ -1,11 +1,12 @@
 """Figures of the continuation and Poincaré tools (thesis Fig. 10b, Fig. 11):
 
-* docs/figures/minimal_bifurcation_diagram.png — minimal model, ζ = 0.2 %,
-  friction steep2: equilibrium branch α0(v) and the cycle branch (max/min α)
+* docs/figures/minimal_bifurcation_diagram.png — minimal model, reference
+  damping ζ = 1 %, friction steep2: equilibrium branch α0(v) and the cycle branch (max/min α)
   from the upper to the lower Hopf point, stable solid, unstable dashed.
 * docs/figures/frame_poincare_2ms.png — brake frame model without lateral
   friction and structural damping at v_v = 2 m/s: section β_3 = β_3,0,
-  β̇_3 > 0 in (β_1, β̇_1), recorded 4–7 s after a kick.
+  β̇_3 > 0 in (β_1, β̇_1), recorded 4–7 s after a kick (with the re-calibrated
+  frame already a fixed point: the motion has settled on a periodic orbit).
 
 Run: python docs/make_continuation_figures.py  (≈ 1 min on one core).
 
@@ -32,8 +33,7 @@ def bifurcation_diagram():
     from mtb_mbs.reduced import make_model
     from mtb_mbs.stability.continuation import (ContinuationOptions, ContinuationProblem,
                                                 continue_cycles, continue_equilibria)
-    m = make_model("minimal", load_params(overrides={"friction.characteristic": "steep2",
-                                                      "damping.modal_damping_ratio": 0.002}))
+    m = make_model("minimal", load_params(overrides={"friction.characteristic": "steep2"}))
     pb = ContinuationProblem.velocity(m)
     t0 = time.perf_counter()
     eq = continue_equilibria(pb, 30 * KMH, 0.5 * KMH, ContinuationOptions(ds=0.2, ds_max=1.0))
@@ -55,7 +55,7 @@ def bifurcation_diagram():
     eq.plot(ax, label="equilibria α0")
     cb.plot(ax, label="cycles max/min α")
     ax.set_ylabel("α [rad]")
-    ax.set_title("minimal model, steep2, ζ = 0.2 %: supercritical Hopf points joined by stable cycles",
+    ax.set_title("minimal model, steep2, ζ = 1 %: supercritical Hopf points joined by stable cycles",
                  fontsize=9)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -75,8 +75,8 @@ def frame_poincare():
           f"mean return time {np.mean(r.return_times) * 1e3:.2f} ms, class: {r.classify()}")
     fig, ax = plt.subplots(figsize=(6, 4.5))
     r.plot(0, ax=ax, c=r.times, cmap="viridis")
-    ax.text(0.02, 0.95, "colour: time 4–7 s after the kick (closed curve still drifting;\n"
-            "after ≈ 20 s the motion settles on a periodic orbit: one point)",
+    ax.text(0.02, 0.95, f"colour: time 4–7 s after the kick; classified: {r.classify()}\n"
+            "(earlier frame, pivot 0.124 m: a drifting closed curve, settling after ≈ 20 s)",
             transform=ax.transAxes, fontsize=7, va="top")
     fig.tight_layout()
     p = OUT / "frame_poincare_2ms.png"

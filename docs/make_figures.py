@@ -3,9 +3,10 @@
     python docs/make_figures.py [-o docs/figures]
 
 One PNG per finding (the bad-input item has no figure).  Parameter variants
-are those of tests/test_stability_findings.py: modal damping ζ = 0.2 % for
-the minimal-model findings (the reference ζ = 1 % is stable throughout and
-is drawn for comparison), ζ = 0.3 % for the control.
+are those of tests/test_stability_findings.py: the reference set (ζ = 1 %)
+for the minimal-model findings, ζ = 0.6 % for the steepness family high ->
+steep1 -> steep2 (at 1 % "high" is stable), ζ = 2.5 % for the control window
+of steep2 (docs/model_reduced.md §4).
 """
 from __future__ import annotations
 
@@ -25,14 +26,14 @@ from mtb_mbs.reduced import BrakeFrameModel, CornerModel, MinimalModel  # noqa: 
 from mtb_mbs.stability import (energy_sweep, find_hopf_points, limit_cycle_stats,  # noqa: E402
                                simulate, velocity_grid_kmh, velocity_sweep)
 from mtb_mbs.stability.control import closed_loop_sweep, gain_window  # noqa: E402
-from mtb_mbs.stability.periodic import cycle_at, cycle_branch  # noqa: E402
+from mtb_mbs.stability.periodic import cycle_at  # noqa: E402
 from mtb_mbs.stability.hopf import KMH  # noqa: E402
 
-LOW, CTRL = 0.002, 0.003
+REF, FAMILY, CTRL = 0.01, 0.006, 0.025
 V = velocity_grid_kmh(150, 0.5, 120) * KMH
 
 
-def minimal(ch, zeta=LOW):
+def minimal(ch, zeta=REF):
     return MinimalModel(load_params(overrides={"friction.characteristic": ch,
                                                "damping.modal_damping_ratio": zeta}))
 
@@ -44,7 +45,7 @@ def _hopf_lines(ax, hopf, color="r"):
 
 def fig_dry(out):
     fig, ax = plt.subplots(figsize=(7, 4))
-    for zeta, ls in ((LOW, "-"), (0.01, "--")):
+    for zeta, ls in ((REF, "-"), (0.02, "--")):
         m = minimal("dry", zeta)
         sw = velocity_sweep(m, V)
         hopf = find_hopf_points(m, sw)
@@ -63,14 +64,14 @@ def fig_characteristics(out):
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))
     amps = []
     for ch in ("high", "steep1", "steep2"):
-        m = minimal(ch)
+        m = minimal(ch, FAMILY)
         sw = velocity_sweep(m, V)
         hopf = find_hopf_points(m, sw)
         ax[0].plot(sw.v_kmh, sw.crit_real, label=ch + ": H at " + ", ".join(f"{h.v_kmh:.2f}" for h in hopf) + " km/h")
         amps.append(cycle_at(m, 12 * KMH).amplitude)
     ax[0].axhline(0, color="k", lw=0.8); ax[0].set_xscale("log")
     ax[0].set_xlabel("v_v [km/h]"); ax[0].set_ylabel("Re λ critical pair [1/s]")
-    ax[0].set_title(f"Minimal model, ζ = {100 * LOW:g} %: steeper friction → Hopf points lower")
+    ax[0].set_title(f"Minimal model, ζ = {100 * FAMILY:g} %: steeper friction → Hopf points lower")
     ax[0].legend(fontsize=8)
     ax[1].bar(["high", "steep1", "steep2"], np.array(amps) * 1e3)
     ax[1].set_ylabel("limit-cycle amplitude α̂ [mrad] at 12 km/h (shooting)")
@@ -89,7 +90,7 @@ def fig_energy(out):
     ax.axhline(0, color="k", lw=0.8); _hopf_lines(ax, hopf)
     ax.set_xscale("log"); ax.set_xlabel("v_v [km/h]")
     ax.set_ylabel("ΔE_P per period [mJ] at α̂ = 1 mrad")
-    ax.set_title("Minimal model 'dry', ζ = 0.2 %: ΔE_P changes sign at the Hopf points (dotted)")
+    ax.set_title("Minimal model 'dry', ζ = 1 % (reference): ΔE_P changes sign at the Hopf points (dotted)")
     ax.legend(fontsize=8)
     fig.tight_layout(); fig.savefig(out / "minimal_energy_split.png", dpi=110); plt.close(fig)
 
@@ -102,7 +103,7 @@ def fig_limit_cycle(out):
     ob = m.observables(sim.X, v)
     sel = sim.t > 2.8
     ax[0, 0].plot(sim.t[sel], sim.X[sel, 0] * 1e3); ax[0, 0].set_ylabel("α [mrad]")
-    ax[0, 0].set_title("steep2, 12 km/h: stable limit cycle")
+    ax[0, 0].set_title("steep2, ζ = 1 %, 12 km/h: stable limit cycle")
     ax[1, 0].plot(sim.t[sel], ob["F_z_total"][sel] / 1e3, label="F_z(t)")
     ax[1, 0].axhline(st["mean_attraction_N"] / 1e3, color="g", label=f"mean {st['mean_attraction_N'] / 1e3:.1f} kN")
     ax[1, 0].axhline(st["steady_attraction_N"] / 1e3, color="k", ls="--",
@@ -133,16 +134,18 @@ def fig_control(out):
         ax.plot(sw.v_kmh, sw.max_real, label=lab)
     ax.axhline(0, color="k", lw=0.8); ax.set_xscale("log")
     ax.set_xlabel("v_v [km/h]"); ax.set_ylabel("max Re λ [1/s]")
-    ax.set_title(f"Minimal model steep2, ζ = 0.3 %: stable gains k ∈ [{k_min:.3f}, {k_max:.3f}] Wb/rad")
+    ax.set_title(f"Minimal model steep2, ζ = {100 * CTRL:g} %: stable gains k ∈ [{k_min:.3f}, {k_max:.3f}] Wb/rad")
     ax.legend(fontsize=8)
     fig.tight_layout(); fig.savefig(out / "minimal_control.png", dpi=110); plt.close(fig)
 
 
 def fig_frame(out):
     fig, ax = plt.subplots(2, 1, sharex=True, figsize=(7, 6))
-    for kw, lab in ((dict(lateral_friction=False, structural_damping=False), "no lateral friction, no damping"),
-                    (dict(), "reference (lateral friction, ζ = 1 %)")):
-        m = BrakeFrameModel(**kw)
+    for kw, ov, lab in ((dict(lateral_friction=False, structural_damping=False), None,
+                         "no lateral friction, no damping"),
+                        (dict(), None, "reference (lateral friction, ζ = 1 %), dry"),
+                        (dict(), {"friction.characteristic": "contaminated"}, "reference, contaminated rail")):
+        m = BrakeFrameModel(load_params(overrides=ov), **kw)
         sw = velocity_sweep(m, V)
         ax[0].plot(sw.v_kmh, sw.crit_real, label=lab)
         ax[1].plot(sw.v_kmh, sw.crit_freq_hz, label=lab)
@@ -169,25 +172,24 @@ def fig_corner(out):
 
 
 def fig_bifurcation(out):
-    """Cycle branches (natural-parameter continuation by shooting) from
-    12 km/h towards both Hopf points, cf. thesis Fig. 10b."""
+    """Cycle branches (pseudo-arclength continuation, orthogonal collocation)
+    from the upper to the lower Hopf point, cf. thesis Fig. 10b."""
+    from mtb_mbs.stability.continuation import (ContinuationOptions, ContinuationProblem,
+                                                continue_cycles, continue_equilibria)
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for ch, col in (("high", "C0"), ("steep1", "C1"), ("steep2", "C2")):
-        m = minimal(ch)
-        sw = velocity_sweep(m, V)
-        hopf = find_hopf_points(m, sw)
-        start = cycle_at(m, 12 * KMH)
-        v_hi, v_lo = hopf[0].v_kmh, hopf[1].v_kmh
-        up = cycle_branch(m, np.arange(12.5, v_hi, 0.5) * KMH, start)
-        dn = cycle_branch(m, np.arange(11.5, v_lo, -0.5) * KMH, start)
-        pts = sorted(dn + [start] + up, key=lambda c: c.v_kmh)
-        vv = np.array([c.v_kmh for c in pts]); aa = np.array([c.amplitude for c in pts]) * 1e3
-        stable = np.array([c.orbit.stable for c in pts])
+        pb = ContinuationProblem.velocity(minimal(ch, FAMILY))
+        eq = continue_equilibria(pb, 40 * KMH, 0.5 * KMH, ContinuationOptions(ds=0.2, ds_max=1.0, progress=False))
+        hopf = sorted(eq.of("H"), key=lambda h: -h.param)
+        cb = continue_cycles(pb, options=ContinuationOptions(ds=0.5, ds_max=1.0, max_steps=2000, p_min=0.1,
+                                                             progress=False), from_hopf=hopf[0])
+        vv, aa = cb.param / KMH, cb.amplitude * 1e3
+        stable = np.asarray(cb.stable[:-1])          # the end point is the lower Hopf point itself
         ax.plot(vv, aa, "-", color=col, label=f"{ch}: stable cycles" if stable.all() else ch)
-        ax.plot(vv[~stable], aa[~stable], "x", color=col)
-        ax.plot([v_lo, v_hi], [0, 0], "o", color=col, mfc="none")
+        ax.plot(vv[:-1][~stable], aa[:-1][~stable], "x", color=col)
+        ax.plot([h.param / KMH for h in hopf], [0] * len(hopf), "o", color=col, mfc="none")
     ax.set_xlabel("v_v [km/h]"); ax.set_ylabel("cycle amplitude α̂ [mrad]")
-    ax.set_title("Minimal model, ζ = 0.2 %: limit-cycle branches between the Hopf points (o)")
+    ax.set_title(f"Minimal model, ζ = {100 * FAMILY:g} %: limit-cycle branches between the Hopf points (o)")
     ax.legend(fontsize=8)
     fig.tight_layout(); fig.savefig(out / "minimal_cycle_branches.png", dpi=110); plt.close(fig)
 
