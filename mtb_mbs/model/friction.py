@@ -48,6 +48,7 @@ __all__ = [
     "characteristic",
     "law_from_dict",
     "law_to_dict",
+    "update_law_dict",
     "LAW_KINDS",
     "MU_MAX",
     "DATA_DIR",
@@ -696,6 +697,26 @@ def law_from_dict(d: Mapping, source: str = "<dict>", *, key_prefix: str = _PREF
         if pfx != _PREFIX and msg.startswith(_PREFIX + "."):
             msg = pfx + msg[len(_PREFIX):]
         raise FrictionError(f"{source}: {msg}") from None
+
+
+# keys that exclude each other in one law table (a changed key drops its alternatives)
+_EXCLUSIVE = tuple((si, alt) for si, alt in _KMH_ALT.items()) + (("csv", "v_m_s"), ("csv", "v_kmh"), ("csv", "mu"))
+
+
+def update_law_dict(table: Mapping, changes: Mapping) -> dict:
+    """The law table ``table`` with the parameters in ``changes`` replaced (``law`` unchanged),
+    e.g. ``update_law_dict({law = "stribeck", mu_s = 0.25, mu_k = 0.05, v_s_kmh = 10, exponent = 2},
+    {"mu_k": 0.1})``; a changed key drops the keys it excludes (v_s_m_s ↔ v_s_kmh, csv ↔ v_m_s/mu).
+    The result is validated by :func:`law_from_dict` where it is used."""
+    out = dict(table)
+    for k in changes:
+        for a, b in _EXCLUSIVE:
+            if k == a:
+                out.pop(b, None)
+            elif k == b:
+                out.pop(a, None)
+    out.update(changes)
+    return out
 
 
 def law_to_dict(law: FrictionLaw) -> dict:

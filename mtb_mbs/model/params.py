@@ -212,7 +212,16 @@ def _build(cls, base, table: Mapping, source: str, prefix: str):
         if key == "custom" or key.endswith("_custom"):
             if not isinstance(value, Mapping):
                 raise ParameterError(f"{source}: key '{dotted}' must be a table")
-            changes[key] = dict(value)
+            value = dict(value)
+            if "law" not in value:   # a partial table changes parameters of the current law
+                if not isinstance(current, Mapping):
+                    raise ParameterError(f"{source}: key '{dotted}' = {value!r}: a table without 'law' changes "
+                                         f"parameters of the current [{dotted}] law, but there is none; give "
+                                         f"{dotted}.law and all of its parameters")
+                from .friction import update_law_dict
+
+                value = update_law_dict(current, value)
+            changes[key] = value
             continue
         ref = current
         if ref is None:  # optional numbers (e.g. preload)

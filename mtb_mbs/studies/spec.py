@@ -65,7 +65,7 @@ MODELS = ("minimal", "frame", "corner", "full")
 STUDY_KEYS = ("name", "description", "model", "velocities_kmh", "base_scenario", "simulate",
               "model_options")
 TOP_KEYS = ("study", "params", "variant", "grid", "sample")
-FORMAT = 3                      # version of the variant result files (3: no timings in them)
+FORMAT = 4                      # version of the variant result files (3: no timings in them; 4: corner-yaw pair by shape, pivots)
 V_MAX_KMH = 400.0
 N_V_MAX = 2000
 HOPF_TOL_KMH = 0.01             # Hopf points of the full model refined to this (Brent)
@@ -169,11 +169,13 @@ def safe_name(name: str) -> str:
 
 
 def _flatten(table: Mapping, prefix: str = "") -> dict:
-    """{"frame": {"track_rod": {"I_m4": 1}}} -> {"frame.track_rod.I_m4": 1} (friction.custom stays a table)."""
+    """{"frame": {"track_rod": {"I_m4": 1}}} -> {"frame.track_rod.I_m4": 1}. A whole friction law
+    table (friction.custom or friction.endpiece_custom with its 'law') stays a table; a partial one (e.g. [grid]
+    friction.custom.mu_k = [...]) is flattened: it changes parameters of the base's law."""
     out = {}
     for k, v in table.items():
         key = f"{prefix}.{k}" if prefix else str(k)
-        if isinstance(v, Mapping) and k != "custom":
+        if isinstance(v, Mapping) and not ((k == "custom" or str(k).endswith("_custom")) and "law" in v):
             out.update(_flatten(v, key))
         else:
             out[key] = v
