@@ -44,7 +44,7 @@ def table(res) -> str:
     sim = st.any_simulation
     w = max([len(r["name"]) for r in res.rows] + [7])
     head = (f"{'variant':<{w}} {'mode_Hz':>8} {'maxRe_1/s':>10} {'at_kmh':>7} {'f_Hz':>6}  "
-            f"{'Hopf km/h (Hz)':<28} {'unstable km/h':<20} {'frame-pair Hopf':<15}")
+            f"{'Hopf km/h (Hz)':<28} {'unstable km/h':<20} {'yawRe_1/s':>9} {'corner-yaw Hopf':<15}")
     if sim:
         head += f" {'sim_f_Hz':>8} {'yaw_mrad':>9} {'grows':>5}"
     lines.append(head)
@@ -55,13 +55,15 @@ def table(res) -> str:
             hopf, unst = "error", r.get("error", "")[:60]
         line = (f"{r['name']:<{w}} {_f(r['frame_mode_hz'], '8.2f')} {_f(r['max_real_per_s'], '10.3f')} "
                 f"{_f(r['v_at_max_real_kmh'], '7.1f')} {_f(r['freq_at_max_real_hz'], '6.1f')}  {hopf:<28} {unst:<20} "
-                f"{', '.join(f'{x:.1f}' for x in r.get('frame_pair_hopf_v_kmh', [])) or 'none':<15}")
+                f"{_f(r.get('corner_yaw_max_real_per_s'), '9.3f')} "
+                f"{', '.join(f'{x:.1f}' for x in r.get('corner_yaw_hopf_v_kmh', [])) or 'none':<15}")
         if sim:
             amp = r.get("sim_max_yaw_amplitude_rad")
             line += (f" {_f(r.get('sim_dominant_frequency_hz'), '8.2f')} "
                      f"{_f(None if amp is None else 1e3 * amp, '9.4f')} {str(r.get('sim_vibrations_grow')):>5}")
         lines.append(line)
-    lines.append("# Hopf: critical pair (largest Re); frame-pair Hopf: the pair nearest the frame mode frequency")
+    lines.append("# Hopf: critical pair (largest Re); yawRe, corner-yaw Hopf: the frame's second asymmetric "
+                 "(corner-yaw) mode identified by its shape (max Re over the velocities, its Hopf points)")
     lines.append(f"# wrote {res.out_dir}/summary.csv, summary.json, "
                  + ", ".join(Path(f).name for f in res.files if str(f).endswith(".png")))
     return "\n".join(lines)

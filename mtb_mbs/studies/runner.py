@@ -5,8 +5,8 @@ Per variant (``run_study``): quasi-steady states and eigenvalues over the
 velocities (reduced models: ``mtb_mbs.stability.velocity_sweep`` and
 ``find_hopf_points`` (Brent-refined); full model: ``mtb_mbs.mbs.linearize.velocity_sweep``,
 28 states incl. the fluxes, Hopf points at the sign changes of Re λ_crit
-between grid points refined by Brent's method), the frame mode and the attraction from
-``mtb_mbs.model.derived``, and optionally ``mtb_mbs.mbs.simulate.run`` of a scenario
+between grid points refined by Brent's method), the frame mode, its pivots and the attraction from
+``mtb_mbs.model.derived``, the corner-yaw pair tracked by shape (``corner_yaw_track``), and optionally ``mtb_mbs.mbs.simulate.run`` of a scenario
 with the variant's parameters (summary by ``mtb_mbs.report.results.summarize``).
 Each result goes atomically to ``out_dir/variants/<name>-<params_hash>.json``
 as soon as it is finished; a rerun loads finished variants whose parameter
@@ -72,6 +72,36 @@ def _interp_hopf(v_kmh, crit_re, crit_f) -> list[dict]:
     return pts
 
 
+def corner_yaw_track(system, v_m_s, x0s, jacobians=None):
+    """Per velocity the eigenvalue of the corner-yaw mode identified by its shape (not by its
+    frequency, which moves with the layout): ``system.mode_eigen`` (the full model: the best
+    mass-weighted MAC with the attracted frame's second asymmetric mode), else the oscillatory
+    eigenvalue with the largest real part among those ``system.mode_name_of`` names "corner yaw"
+    (the quarter models' one pair; the brake frame model's pairs by MAC). Jacobians: given (e.g.
+    of a linearization already made) or ``stability.jacobian.system_jacobian``.
+    Returns (Re λ [1/s], f [Hz]) arrays, nan where no eigenvalue matches."""
+    from mtb_mbs.model.derived import CORNER_YAW
+    from mtb_mbs.stability.eigen import eigen_of_jacobian
+    from mtb_mbs.stability.jacobian import system_jacobian
+
+    track = getattr(system, "mode_eigen", None)
+    name = getattr(system, "mode_name_of", None)
+    re, fr = np.full(len(v_m_s), np.nan), np.full(len(v_m_s), np.nan)
+    for j, (vv, x0) in enumerate(zip(v_m_s, x0s)):
+        J = system_jacobian(system, x0, vv) if jacobians is None else jacobians[j]
+        e = eigen_of_jacobian(J, vv, x0)
+        if track is not None:
+            m = track(e)
+            k = None if m is None else m.crit
+        else:
+            osc = [int(i) for i in np.flatnonzero(e.eigvals.imag > 1e-6)
+                   if name is not None and name(e.eigvecs[:, i]) == CORNER_YAW]
+            k = max(osc, key=lambda i: e.eigvals[i].real) if osc else None
+        if k is not None:
+            re[j], fr[j] = e.eigvals[k].real, e.eigvals[k].imag / (2 * np.pi)
+    return re, fr
+
+
 def _reduced_sweep(study: Study, p: BrakeParams) -> dict:
     from mtb_mbs.reduced import make_model
     from mtb_mbs.stability import find_hopf_points, velocity_sweep
@@ -87,9 +117,11 @@ def _reduced_sweep(study: Study, p: BrakeParams) -> dict:
         flux = np.abs(sw.x0[:, 8:12]).mean(axis=1)
     else:
         flux = np.abs(sw.x0[:, model.flux_index])
+    cy_re, cy_f = corner_yaw_track(model, v, sw.x0)
     return {"max_real": sw.max_real, "freq_hz": sw.freq_hz, "crit_real": sw.crit_real,
             "crit_freq_hz": sw.crit_freq_hz, "steady_flux_Wb": flux,
-            "hopf": [h.as_dict() for h in hopf], "eigvals": np.asarray(sw.eigvals)}
+            "hopf": [h.as_dict() for h in hopf], "eigvals": np.asarray(sw.eigvals),
+            "corner_yaw_real": cy_re, "corner_yaw_freq_hz": cy_f}
 
 
 def _full_sweep(study: Study, p: BrakeParams) -> dict:
@@ -107,6 +139,9 @@ def _full_sweep(study: Study, p: BrakeParams) -> dict:
            "crit_freq_hz": np.array([l.critical_frequency_hz for l in ls]),
            "steady_flux_Wb": np.array([np.abs(l.x0[24:28]).mean() for l in ls]),
            "eigvals": np.array([l.eigenvalues for l in ls])}
+    from mtb_mbs.mbs.full_system import FullSystem   # mode identity by shape (same equations)
+    out["corner_yaw_real"], out["corner_yaw_freq_hz"] = corner_yaw_track(
+        FullSystem(p), v, [l.x0 for l in ls], [l.A for l in ls])
     out["hopf"] = _interp_hopf(np.asarray(study.velocities_kmh), out["crit_real"], out["crit_freq_hz"])
     u = float(p.supply.u_B_V)
     for h in out["hopf"]:       # refine by Brent's method, as stability.find_hopf_points does
@@ -175,6 +210,7 @@ def _compute_variant(study: Study, variant: Variant) -> dict:
         "frame_mode_hz": float(d["second_asymmetric_mode_hz"]),
         "attraction_per_magnet_kN": float(np.mean(d["attraction_per_magnet_kN"])),
         "flux_drop_100kmh": float(d["flux_drop_100kmh"]),
+        "frame_mode_pivots_xi_eta_m": d["mode_pivots_xi_eta_m"],
         "v_kmh": list(study.velocities_kmh),
     }
     if variant.sample is not None:
@@ -204,6 +240,12 @@ def _compute_variant(study: Study, variant: Variant) -> dict:
             h.pop("_j")
         res.update({"frame_pair_real": _nan_to_none(fre), "frame_pair_freq_hz": _nan_to_none(ffr),
                     "frame_pair_hopf": fh})
+        cre, cfr = np.asarray(sw["corner_yaw_real"], float), np.asarray(sw["corner_yaw_freq_hz"], float)
+        ch = _interp_hopf(np.asarray(study.velocities_kmh), cre, cfr)
+        for h in ch:
+            h.pop("_j")
+        res.update({"corner_yaw_real": _nan_to_none(cre), "corner_yaw_freq_hz": _nan_to_none(cfr),
+                    "corner_yaw_hopf": ch})
         top = np.asarray(sw["eigvals"])[:, :8]
         res["eigenvalues_top8"] = [[[float(z.real), float(z.imag)] for z in row] for row in top]
     if study.simulation_of(variant) is not None and res["status"] == "ok":

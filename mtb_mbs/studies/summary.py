@@ -51,6 +51,11 @@ def summary_row(study: Study, r: dict) -> dict:
         "frame_pair_max_real_per_s": (None if not r.get("frame_pair_real") else
                                       max((x for x in r["frame_pair_real"] if x is not None), default=None)),
         "frame_pair_hopf_v_kmh": [h["v_kmh"] for h in r.get("frame_pair_hopf", [])],
+        "corner_yaw_max_real_per_s": (None if not r.get("corner_yaw_real") else
+                                      max((x for x in r["corner_yaw_real"] if x is not None), default=None)),
+        "corner_yaw_hopf_v_kmh": [h["v_kmh"] for h in r.get("corner_yaw_hopf", [])],
+        "pivot_xi_m": (r.get("frame_mode_pivots_xi_eta_m") or [[None, None]])[0][0],
+        "pivot_eta_m": (r.get("frame_mode_pivots_xi_eta_m") or [[None, None]])[0][1],
         "params_hash": r["params_hash"],
     }
     if study.any_simulation:
