@@ -24,6 +24,10 @@ A study file (TOML)::
     [grid]                          # ... or a cartesian product of lists per dotted key
     frame.track_rod.I_m4 = [1.5e-7, 2.82e-7, 5.0e-7]
     elements.n_e = [3, 5, 7, 9]
+    friction.custom.mu_k = [0.05, 0.1]   # one parameter of the base's friction.custom law
+
+Per variant the results hold the critical pair, the pair nearest the frame mode's frequency and the
+corner-yaw pair identified by its shape (``runner.corner_yaw_track``), and the frame mode's pivots.
 
     [sample]                        # optional: Monte Carlo, n samples per design variant
     n = 1000                        # (the variants/grid above are the designs; none: one design "base")
