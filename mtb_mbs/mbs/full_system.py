@@ -175,6 +175,19 @@ class FullSystem:
         out["pads"] = -np.einsum("ni,ij,nj->n", qd, self.D_pad, qd)
         return out
 
+    def yaw_balance(self, v_m_s):
+        """The closed-form first-order energy balance of the corner-yaw mode
+        (``model.yaw_balance.corner_yaw_balance``) at this system's quasi-steady normal forces
+        and with its structural and pad damping."""
+        from mtb_mbs.model.yaw_balance import corner_yaw_balance
+
+        v = np.atleast_1d(np.asarray(v_m_s, dtype=float))
+        F_N = np.array([self._evaluate_rows(self.core, self.steady_cached(vv)[None, :], vv).F_N for vv in v])
+        w = self.modes.shapes[:, self.corner_yaw_index]
+        c_s = float(w @ (self.D_struct + self.D_pad) @ w) / float(np.sum(w[2::3] ** 2))
+        return corner_yaw_balance(self.params, v, structural_Nms_per_rad=c_s,
+                                  lateral_friction=self.core.lateral_friction, normal_forces_N=F_N)
+
     def mode_energy(self, xh, w: float) -> float:
         """E = ½ ω² ŵᴴ M ŵ of a harmonic mode with complex position amplitudes xh[:12]."""
         q = np.asarray(xh)[:12]
