@@ -13,6 +13,8 @@ built on :mod:`mtb_mbs.model.core`.
   and forces per brake element (numba kernels), used as ``core as mc``.
 * :mod:`~mtb_mbs.model.derived` — derived quantities: ``derived(params)``,
   :func:`attracted_modes`, :func:`frame_matrices`.
+* :mod:`~mtb_mbs.model.yaw_balance` — the corner-yaw mode's first-order energy balance in
+  closed form (falling friction × pivot offset against lateral friction and structural damping).
 * :mod:`~mtb_mbs.model.scenario` — scenario files (TOML in scenarios/):
   :class:`Scenario`, :func:`load_scenario`.
 """
