@@ -84,3 +84,24 @@ def test_results_carry_the_corner_yaw_pair_by_shape_and_the_pivot(model, tmp_pat
     assert by[(0.33, 0.05)]["corner_yaw_hopf"]
     for key in ((0.24, 0.05), (0.33, 0.15)):
         assert max(x for x in by[key]["corner_yaw_real"] if x is not None) < 0
+
+
+@pytest.mark.parametrize("name", ["friction_full", "pivot_steepness", "pivot_steepness_corner"])
+def test_new_shipped_studies_validate(name):
+    """Every variant of the new study files is a distinct parameter set carrying its overrides, also
+    through the friction law table (friction.custom.mu_k)."""
+    from pathlib import Path
+
+    from mtb_mbs.studies import load_study
+
+    st = load_study(Path(__file__).resolve().parents[1] / "studies" / f"{name}.toml")
+    assert len({v.params_hash for v in st.variants}) == len(st.variants) >= 3
+    for v in st.variants:
+        for key, value in v.overrides.items():
+            obj = v.params
+            for part in key.split("."):
+                obj = obj[part] if isinstance(obj, dict) else getattr(obj, part)
+            assert obj == value, (v.name, key, obj, value)
+    if name.startswith("pivot"):
+        mus = {v.params.friction.law.mu_k for v in st.variants}
+        assert mus == set(st.grid["friction.custom.mu_k"])
