@@ -137,6 +137,24 @@ class FullSystem:
             return None
         return dataclasses.replace(eig, crit=best)
 
+    def hopf_points(self, v_values) -> tuple:
+        """(sweep, Hopf points with the mode's name by shape) over the velocities v_values [m/s]
+        (``stability.velocity_sweep`` / ``find_hopf_points``, refined to 0.01 km/h): a list of
+        {"v_kmh", "freq_hz", "kind", "mode"}."""
+        from mtb_mbs.stability import find_hopf_points, velocity_sweep
+        from mtb_mbs.stability.eigen import eigen_of_jacobian
+
+        v_values = np.asarray(v_values, dtype=float)
+        sweep = velocity_sweep(self, v_values)
+        pts = find_hopf_points(self, sweep) if len(v_values) > 1 else []
+        out = []
+        for h in pts:
+            x0 = self.steady_state(h.v_v)
+            e = eigen_of_jacobian(self.jacobian(x0, h.v_v), h.v_v, x0)
+            out.append({"v_kmh": h.v_kmh, "freq_hz": h.freq_hz, "kind": h.kind,
+                        "mode": self.mode_name_of(e.eigvecs[:, e.crit]) if e.crit is not None else None})
+        return sweep, out
+
     # -------------------------------------------------------------- energy
     def _evaluate_rows(self, core, X, v_v):
         """core.evaluate for states X (N, 28): arrays with rows (N·4, n_c)."""

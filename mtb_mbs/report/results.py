@@ -285,24 +285,15 @@ def _stability_verdict(res, v, grows, onset_v, peak_v, decay_v, amp_psi, f_dom):
     if not (getattr(model, "_contiguous", False) and model.drive.u_on_V > 0 and len(v)):
         return [], "no linear stability analysis (frame variant or supply off)"
     from mtb_mbs.mbs.full_system import FullSystem
-    from mtb_mbs.stability import find_hopf_points, velocity_sweep
 
     v_lo, v_hi = max(float(np.min(v)), 1.0 / 3.6), max(float(np.max(v)), 1.0 / 3.6)
     try:
         fs = FullSystem(res.scenario.params, kinematics=model.core.kinematics,
                         lateral_friction=model.core.lateral_friction)
         vs = np.linspace(v_hi, v_lo, 40) if v_hi > v_lo * (1 + 1e-9) else np.array([v_hi])
-        sweep = velocity_sweep(fs, vs)
-        pts = find_hopf_points(fs, sweep) if len(vs) > 1 else []
+        sweep, hopf = fs.hopf_points(vs)
     except (RuntimeError, ValueError) as exc:
         return [], f"no linear stability analysis ({exc})"
-    hopf = []
-    for h in pts:
-        from mtb_mbs.stability.eigen import eigen_of_jacobian
-        x0 = fs.steady_state(h.v_v)
-        e = eigen_of_jacobian(fs.jacobian(x0, h.v_v), h.v_v, x0)
-        hopf.append({"v_kmh": h.v_kmh, "freq_hz": h.freq_hz, "kind": h.kind,
-                     "mode": fs.mode_name_of(e.eigvecs[:, e.crit]) if e.crit is not None else None})
     rng = f"{v_hi * 3.6:.3g} -> {v_lo * 3.6:.3g} km/h"
     if not np.any(sweep.max_real > 0):
         text = (f"stable: the quasi-steady states are linearly stable over {rng} "
