@@ -137,6 +137,24 @@ class FullSystem:
             return None
         return dataclasses.replace(eig, crit=best)
 
+    def hopf_points(self, v_values) -> tuple:
+        """(sweep, Hopf points with the mode's name by shape) over the velocities v_values [m/s]
+        (``stability.velocity_sweep`` / ``find_hopf_points``, refined to 0.01 km/h): a list of
+        {"v_kmh", "freq_hz", "kind", "mode"}."""
+        from mtb_mbs.stability import find_hopf_points, velocity_sweep
+        from mtb_mbs.stability.eigen import eigen_of_jacobian
+
+        v_values = np.asarray(v_values, dtype=float)
+        sweep = velocity_sweep(self, v_values)
+        pts = find_hopf_points(self, sweep) if len(v_values) > 1 else []
+        out = []
+        for h in pts:
+            x0 = self.steady_state(h.v_v)
+            e = eigen_of_jacobian(self.jacobian(x0, h.v_v), h.v_v, x0)
+            out.append({"v_kmh": h.v_kmh, "freq_hz": h.freq_hz, "kind": h.kind,
+                        "mode": self.mode_name_of(e.eigvecs[:, e.crit]) if e.crit is not None else None})
+        return sweep, out
+
     # -------------------------------------------------------------- energy
     def _evaluate_rows(self, core, X, v_v):
         """core.evaluate for states X (N, 28): arrays with rows (N·4, n_c)."""
@@ -174,6 +192,19 @@ class FullSystem:
         out["structural_damping"] = -np.einsum("ni,ij,nj->n", qd, self.D_struct, qd)
         out["pads"] = -np.einsum("ni,ij,nj->n", qd, self.D_pad, qd)
         return out
+
+    def yaw_balance(self, v_m_s):
+        """The closed-form first-order energy balance of the corner-yaw mode
+        (``model.yaw_balance.corner_yaw_balance``) at this system's quasi-steady normal forces
+        and with its structural and pad damping."""
+        from mtb_mbs.model.yaw_balance import corner_yaw_balance
+
+        v = np.atleast_1d(np.asarray(v_m_s, dtype=float))
+        F_N = np.array([self._evaluate_rows(self.core, self.steady_cached(vv)[None, :], vv).F_N for vv in v])
+        w = self.modes.shapes[:, self.corner_yaw_index]
+        c_s = float(w @ (self.D_struct + self.D_pad) @ w) / float(np.sum(w[2::3] ** 2))
+        return corner_yaw_balance(self.params, v, structural_Nms_per_rad=c_s,
+                                  lateral_friction=self.core.lateral_friction, normal_forces_N=F_N)
 
     def mode_energy(self, xh, w: float) -> float:
         """E = ½ ω² ŵᴴ M ŵ of a harmonic mode with complex position amplitudes xh[:12]."""

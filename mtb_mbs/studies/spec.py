@@ -24,6 +24,10 @@ A study file (TOML)::
     [grid]                          # ... or a cartesian product of lists per dotted key
     frame.track_rod.I_m4 = [1.5e-7, 2.82e-7, 5.0e-7]
     elements.n_e = [3, 5, 7, 9]
+    friction.custom.mu_k = [0.05, 0.1]   # one parameter of the base's friction.custom law
+
+Per variant the results hold the critical pair, the pair nearest the frame mode's frequency and the
+corner-yaw pair identified by its shape (``runner.corner_yaw_track``), and the frame mode's pivots.
 
     [sample]                        # optional: Monte Carlo, n samples per design variant
     n = 1000                        # (the variants/grid above are the designs; none: one design "base")
@@ -65,7 +69,7 @@ MODELS = ("minimal", "frame", "corner", "full")
 STUDY_KEYS = ("name", "description", "model", "velocities_kmh", "base_scenario", "simulate",
               "model_options")
 TOP_KEYS = ("study", "params", "variant", "grid", "sample")
-FORMAT = 3                      # version of the variant result files (3: no timings in them)
+FORMAT = 4                      # version of the variant result files (3: no timings in them; 4: corner-yaw pair by shape, pivots)
 V_MAX_KMH = 400.0
 N_V_MAX = 2000
 HOPF_TOL_KMH = 0.01             # Hopf points of the full model refined to this (Brent)
@@ -169,11 +173,13 @@ def safe_name(name: str) -> str:
 
 
 def _flatten(table: Mapping, prefix: str = "") -> dict:
-    """{"frame": {"track_rod": {"I_m4": 1}}} -> {"frame.track_rod.I_m4": 1} (friction.custom stays a table)."""
+    """{"frame": {"track_rod": {"I_m4": 1}}} -> {"frame.track_rod.I_m4": 1}. A whole friction law
+    table (friction.custom or friction.endpiece_custom with its 'law') stays a table; a partial one (e.g. [grid]
+    friction.custom.mu_k = [...]) is flattened: it changes parameters of the base's law."""
     out = {}
     for k, v in table.items():
         key = f"{prefix}.{k}" if prefix else str(k)
-        if isinstance(v, Mapping) and k != "custom":
+        if isinstance(v, Mapping) and not ((k == "custom" or str(k).endswith("_custom")) and "law" in v):
             out.update(_flatten(v, key))
         else:
             out[key] = v
