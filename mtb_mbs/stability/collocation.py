@@ -59,22 +59,32 @@ def gauss_legendre(m: int):
 
 def lagrange_basis(m: int, s):
     """ℓ_i(s) and ℓ_i'(s) (shape (len(s), m + 1)) of the nodes σ_i = i/m."""
-    s = np.atleast_1d(np.asarray(s, float))
-    nodes = np.arange(m + 1) / m
-    d = s[:, None] - nodes[None, :]                       # (K, m+1)
-    den = np.array([np.prod([nodes[i] - nodes[q] for q in range(m + 1) if q != i])
-                    for i in range(m + 1)])
-    V = np.empty((s.size, m + 1))
-    dV = np.empty((s.size, m + 1))
+    s = np.ascontiguousarray(np.atleast_1d(np.asarray(s, float)))
+    return _lagrange_kernel(int(m), s)
+
+
+@njit
+def _lagrange_kernel(m, s):
+    K = s.size
+    V = np.empty((K, m + 1))
+    dV = np.empty((K, m + 1))
     for i in range(m + 1):
-        others = np.delete(d, i, axis=1)                  # (K, m) factors s − σ_q, q ≠ i
-        V[:, i] = np.prod(others, axis=1)
-        # derivative of the product: Σ_a Π_{q≠a} (s − σ_q)
-        acc = np.zeros(s.size)
-        for a in range(m):
-            acc += np.prod(np.delete(others, a, axis=1), axis=1)
-        dV[:, i] = acc
-    return V / den, dV / den
+        den = 1.0
+        for q in range(m + 1):
+            if q != i:
+                den *= (i - q) / m
+        for k in range(K):
+            prod = 1.0
+            dsum = 0.0
+            for q in range(m + 1):
+                if q == i:
+                    continue
+                # d/ds Π (s − σ_q): product rule, accumulated with the running product
+                dsum = dsum * (s[k] - q / m) + prod
+                prod *= (s[k] - q / m)
+            V[k, i] = prod / den
+            dV[k, i] = dsum / den
+    return V, dV
 
 
 @dataclass(frozen=True)

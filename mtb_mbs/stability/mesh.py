@@ -40,9 +40,12 @@ def monitor(tau: np.ndarray, U: np.ndarray, m: int, uniform: float = 0.0) -> np.
     """Piecewise constant monitor ω_j (N,) of the equidistribution (module docstring)."""
     h = np.diff(tau)
     Dm = mth_derivative(tau, U, m)
-    hm = 0.5 * (h + np.roll(h, 1))                            # mean width at mesh point j
-    d = np.linalg.norm(Dm - np.roll(Dm, 1, axis=0), axis=1) / hm   # |u^{(m+1)}| at mesh point j
-    w = (0.5 * (d + np.roll(d, -1))) ** (1.0 / (m + 1))
+    prev = np.concatenate([[h.size - 1], np.arange(h.size - 1)])   # periodic neighbour j − 1
+    nxt = np.concatenate([np.arange(1, h.size), [0]])              # j + 1
+    hm = 0.5 * (h + h[prev])                                  # mean width at mesh point j
+    dD = Dm - Dm[prev]
+    d = np.sqrt(np.einsum("jn,jn->j", dD, dD)) / hm           # |u^{(m+1)}| at mesh point j
+    w = (0.5 * (d + d[nxt])) ** (1.0 / (m + 1))
     if uniform > 0:
         w = w + uniform * max(float(np.sum(w * h)), 1e-300)
     if not np.any(w > 0):
