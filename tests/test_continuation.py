@@ -1,7 +1,8 @@
 """Continuation of equilibria and periodic orbits (mtb_mbs.stability.continuation).
 
 Analytic checks on Hopf normal forms written here (amplitude, period, Floquet
-multipliers, fold of cycles at the analytic parameter), then the minimal model
+multipliers, fold of cycles at the analytic parameter, NS, PD), for both cycle
+engines (collocation, the default, and shooting), then the minimal model
 with a low-damping variant (docs/model_reduced.md §4: ζ = 0.2 %, steep2, two
 Hopf points): the equilibrium branch's H points against the sweep + Brent
 method of ``hopf.find_hopf_points``, the cycle branch from the upper Hopf
@@ -41,14 +42,15 @@ def _hopf(pb):
     return eq, hs[0]
 
 
-def test_normal_form_supercritical_amplitude_period_multipliers():
+@pytest.mark.parametrize("method", ["collocation", "shooting"])
+def test_normal_form_supercritical_amplitude_period_multipliers(method):
     pb = normal_form("super")
     eq, H = _hopf(pb)
     assert abs(H.param) < 1e-5 and abs(H.period_s - 2 * np.pi) < 1e-6
     # origin stable for μ < 0, unstable for μ > 0
     assert np.all(eq.stable[eq.param < -1e-3]) and not np.any(eq.stable[eq.param > 1e-3])
     o = ContinuationOptions(ds=0.05, ds_max=0.1, p_min=-0.5, p_max=0.5, max_steps=80)
-    cb = continue_cycles(pb, options=o, from_hopf=H, amplitude0=0.05)
+    cb = continue_cycles(pb, options=o, from_hopf=H, amplitude0=0.05, method=method)
     assert cb.stop_reason == "parameter bound"
     mu, a = cb.param, cb.amplitude
     assert np.all(mu > 0) and mu.max() > 0.4
@@ -64,13 +66,14 @@ def test_normal_form_supercritical_amplitude_period_multipliers():
     assert not cb.of("LPC") and not cb.of("PD") and not cb.of("NS")
 
 
-def test_normal_form_subcritical_fold_of_cycles():
+@pytest.mark.parametrize("method", ["collocation", "shooting"])
+def test_normal_form_subcritical_fold_of_cycles(method):
     """μ + r² − r⁴ = 0: unstable cycles from H at μ = 0 for μ < 0, fold (LPC)
     at μ = −1/4, r² = 1/2, stable cycles beyond."""
     pb = normal_form("sub")
     _, H = _hopf(pb)
     o = ContinuationOptions(ds=0.05, ds_max=0.3, p_min=-0.5, p_max=0.3, max_steps=60)
-    cb = continue_cycles(pb, options=o, from_hopf=H, amplitude0=0.05)
+    cb = continue_cycles(pb, options=o, from_hopf=H, amplitude0=0.05, method=method)
     lpc = cb.of("LPC")
     assert len(lpc) == 1
     assert abs(lpc[0].param + 0.25) < 1e-4
@@ -87,15 +90,16 @@ def test_normal_form_subcritical_fold_of_cycles():
     assert d["special_points"][0]["label"] == "LPC"
 
 
+@pytest.mark.parametrize("method", ["collocation", "shooting"])
 @pytest.mark.parametrize("corrector,predictor", [("moore-penrose", "tangent"),
                                                   ("arclength", "secant"),
                                                   ("moore-penrose", "secant")])
-def test_corrector_variants_find_the_same_fold(corrector, predictor):
+def test_corrector_variants_find_the_same_fold(corrector, predictor, method):
     pb = normal_form("sub")
     _, H = _hopf(pb)
     o = ContinuationOptions(ds=0.05, ds_max=0.3, p_min=-0.5, p_max=0.3, max_steps=60,
                             corrector=corrector, predictor=predictor)
-    lpc = continue_cycles(pb, options=o, from_hopf=H, amplitude0=0.05).of("LPC")
+    lpc = continue_cycles(pb, options=o, from_hopf=H, amplitude0=0.05, method=method).of("LPC")
     assert len(lpc) == 1 and abs(lpc[0].param + 0.25) < 1e-4
 
 
@@ -135,7 +139,8 @@ def test_fold_and_branch_point_of_equilibria():
     assert len(bp) == 1 and abs(bp[0].param) < 1e-6 and not eq.of("LP") and not eq.of("H")
 
 
-def test_neimark_sacker_of_a_cycle_analytic():
+@pytest.mark.parametrize("method", ["collocation", "shooting"])
+def test_neimark_sacker_of_a_cycle_analytic(method):
     """Limit cycle r1 = 1 (ω1 = 1, T = 2π) times a focus z' = (μ + iω2) z − |z|²z:
     the cycle (r1 = 1, z = 0) has the complex multipliers e^{2π(μ ± iω2)}, which
     leave the unit circle at μ = 0 (NS, ω2 = √2 non-resonant)."""
@@ -148,7 +153,7 @@ def test_neimark_sacker_of_a_cycle_analytic():
                          (mu - r2) * x[2] - w2 * x[3], w2 * x[2] + (mu - r2) * x[3]])
     pb = ContinuationProblem(f, [1.0, 0, 0, 0], x_scale=[1.0] * 4, param_name="mu")
     o = ContinuationOptions(ds=0.05, ds_max=0.1, p_min=-0.3, p_max=0.3, max_steps=40)
-    cb = continue_cycles(pb, -0.2, o, orbit=(np.array([1.0, 0, 0, 0]), 2 * np.pi), direction=+1)
+    cb = continue_cycles(pb, -0.2, o, orbit=(np.array([1.0, 0, 0, 0]), 2 * np.pi), direction=+1, method=method)
     ns = cb.of("NS")
     assert len(ns) == 1 and abs(ns[0].param) < 1e-5
     assert not cb.of("PD") and not cb.of("LPC")
@@ -273,7 +278,8 @@ def test_cli_continuation_json(capsys):
     assert abs(eq["v_kmh"][0] - 30) < 1e-9 and abs(eq["v_kmh"][-1] - 0.5) < 1e-9
 
 
-def test_period_doubling_of_a_cycle_analytic():
+@pytest.mark.parametrize("method", ["collocation", "shooting"])
+def test_period_doubling_of_a_cycle_analytic(method):
     """Möbius-band flow: cycle r = 1 (θ' = 1, T = 2π); the perturbation
     (ρ = r − 1, w) written in a frame turning by θ/2, (a, b) = R(−θ/2)(ρ, w),
     obeys a' = μa − a³, b' = −b, so after one turn it is flipped: multipliers
@@ -291,7 +297,7 @@ def test_period_doubling_of_a_cycle_analytic():
         return np.array([drho * np.cos(th) - r * np.sin(th), drho * np.sin(th) + r * np.cos(th), dw])
     pb = ContinuationProblem(f, [1.0, 0.0, 0.0], x_scale=[1.0] * 3, param_name="mu")
     o = ContinuationOptions(ds=0.05, ds_max=0.1, p_min=-0.3, p_max=0.3, max_steps=40)
-    cb = continue_cycles(pb, -0.2, o, orbit=(np.array([1.0, 0.0, 0.0]), 2 * np.pi), direction=+1)
+    cb = continue_cycles(pb, -0.2, o, orbit=(np.array([1.0, 0.0, 0.0]), 2 * np.pi), direction=+1, method=method)
     pd = cb.of("PD")
     assert len(pd) == 1 and abs(pd[0].param) < 1e-5
     assert not cb.of("NS") and not cb.of("LPC")
