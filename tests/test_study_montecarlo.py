@@ -379,3 +379,17 @@ def test_correlations_must_form_a_correlation_matrix(tmp_path):
     """
     with pytest.raises(ParameterError, match="positive definite"):
         S.load_study(write(tmp_path, body))
+
+
+def test_conditional_probabilities_of_a_choice_parameter_add_up(tmp_path):
+    path = write(tmp_path, MC.replace("N_SAMPLES", "10"))
+    res = S.run_study(S.load_study(path), tmp_path / "out", progress=False, plots=False)
+    for d in res.montecarlo["designs"]:
+        cond = [c for c in d["conditional"] if c["key"] == "supply.u_B_V"]
+        assert [c["value"] for c in cond] == [100.0, 110.0]
+        assert sum(c["n"] for c in cond) == d["n"]
+        assert sum(c["n_unstable"] for c in cond) == d["probability"][0]["n_unstable"]
+        # the total probability is the mixture of the conditional ones
+        p = sum(c["n"] / d["n"] * c["p_unstable"] for c in cond if c["n"])
+        assert p == pytest.approx(d["probability"][0]["p_unstable"])
+    assert (tmp_path / "out" / "conditional.csv").read_text().startswith("design,key,value,n,n_unstable")

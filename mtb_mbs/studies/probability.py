@@ -28,6 +28,10 @@ failed samples are counted, n_failed, and left out):
   its values) and corrected for the bias (B − 1)/(n − 1) that the estimator
   has for an X without influence: S₁ = (η² − b)/(1 − b), η² the binned
   correlation ratio, b = (B − 1)/(n − 1).
+* **Conditional probability** for each value of a choice parameter (e.g. weld
+  formations yes/no): P(unstable | value) with its interval, so that another
+  frequency p(value) than the sampled one re-weights the result,
+  P = Σ p(value) P(unstable | value).
 * **Design comparison**: designs share the samples (common random numbers),
   so the difference of two probabilities is a paired difference; its interval
   is Newcombe's square-and-add interval for paired proportions (Newcombe
@@ -216,6 +220,18 @@ def montecarlo_summary(study: Study, results: list[dict]) -> dict:
 
         probs = [prob(overall.sum(), "all", edges[0], edges[-1])]
         probs += [prob(flags[:, j].sum(), f"{a:g}-{b:g}", a, b) for j, (a, b) in enumerate(bands)]
+        # P(unstable) given each value of a choice parameter (re-weighting for other frequencies:
+        # P = sum_v p(v) P(unstable | v))
+        cond = []
+        for dist in spec.dists:
+            if dist.continuous:
+                continue
+            for val in dist.values:
+                sel = np.array([r["sampled"][dist.key] == val for r in ok], bool)
+                k, m = int(overall[sel].sum()), int(sel.sum())
+                lo, hi = binomial_interval(k, m, conf, method)
+                cond.append({"key": dist.key, "value": val, "n": m, "n_unstable": k,
+                             "p_unstable": float(k / m) if m else None, "ci_low": lo, "ci_high": hi})
         hopf = [(r["sample"], h) for r in ok for h in r.get("hopf", [])]
         unstable = [r for r, u in zip(ok, overall) if u]
         y = np.array([r["max_real_overall"] for r in ok], float)
@@ -229,6 +245,7 @@ def montecarlo_summary(study: Study, results: list[dict]) -> dict:
             "design": name, "overrides": ov, "n": n, "n_failed": len(rs) - n,
             "failed": [r["name"] for r in rs if r.get("status") != "ok"],
             "probability": probs,
+            "conditional": cond,
             "hopf_onset_v_kmh": _quantiles([h["v_kmh"] for _, h in hopf if h["kind"] == "loss"]),
             "hopf_end_v_kmh": _quantiles([h["v_kmh"] for _, h in hopf if h["kind"] == "regain"]),
             "hopf_onset_freq_hz": _quantiles([h["freq_hz"] for _, h in hopf if h["kind"] == "loss"]),
@@ -279,7 +296,8 @@ def caption(study: Study, width: int = 150) -> str:
 
 
 def write_montecarlo(res, mc: dict, *, plots: bool = True, progress: bool = False) -> list[Path]:
-    """probability.csv, hopf_points.csv, sensitivity.csv, comparison.csv (designs > 1),
+    """probability.csv, hopf_points.csv, sensitivity.csv, conditional.csv (choice parameters),
+    comparison.csv (designs > 1),
     montecarlo.json and the PNGs (probability_by_band, hopf_distribution, sensitivity,
     max_real_distribution) in the study's results directory."""
     from tqdm import tqdm
@@ -291,11 +309,14 @@ def write_montecarlo(res, mc: dict, *, plots: bool = True, progress: bool = Fals
     prob = [{"design": d["design"], **p} for d in mc["designs"] for p in d["probability"]]
     hopf = [{"design": d["design"], **h} for d in mc["designs"] for h in d["hopf_points"]]
     sens = [{"design": d["design"], **s} for d in mc["designs"] for s in d["sensitivity"]]
+    cond = [{"design": d["design"], **c} for d in mc["designs"] for c in d["conditional"]]
     jobs = [("probability.csv", lambda: atomic_write_text(out / "probability.csv", _csv(prob))),
             ("hopf_points.csv", lambda: atomic_write_text(
                 out / "hopf_points.csv",
                 _csv(hopf) if hopf else "design,sample,kind,v_kmh,freq_hz\n")),
             ("sensitivity.csv", lambda: atomic_write_text(out / "sensitivity.csv", _csv(sens)))]
+    if cond:
+        jobs.append(("conditional.csv", lambda: atomic_write_text(out / "conditional.csv", _csv(cond))))
     if mc["comparison"]:
         jobs.append(("comparison.csv", lambda: atomic_write_text(out / "comparison.csv",
                                                                  _csv(mc["comparison"]))))
