@@ -393,3 +393,31 @@ def test_conditional_probabilities_of_a_choice_parameter_add_up(tmp_path):
         p = sum(c["n"] / d["n"] * c["p_unstable"] for c in cond if c["n"])
         assert p == pytest.approx(d["probability"][0]["p_unstable"])
     assert (tmp_path / "out" / "conditional.csv").read_text().startswith("design,key,value,n,n_unstable")
+
+
+def test_simulation_per_sample_gives_the_share_of_growing_vibrations(tmp_path):
+    scn = write(tmp_path, """
+        [manoeuvre]
+        initial_velocity_kmh = 20.0
+        deceleration_m_s2 = 0.0
+        duration_s = 0.3
+        [solver]
+        max_step_s = 1.5e-3
+        rtol = 1e-5
+    """, name="short.toml")
+    path = write(tmp_path, f"""
+        [study]
+        model = "minimal"
+        velocities_kmh = [20.0]
+        simulate = "{scn.name}"
+        [sample]
+        n = 2
+        seed = 4
+        [sample.dist]
+        damping.modal_damping_ratio = {{dist = "uniform", low = 0.015, high = 0.03}}
+    """)
+    res = S.run_study(S.load_study(path), tmp_path / "out", progress=False, plots=False)
+    d = res.montecarlo["designs"][0]
+    assert d["probability"][0]["n_unstable"] == 0          # well damped: linearly stable at 20 km/h
+    assert d["simulation"]["n"] == 2 and d["simulation"]["n_growing"] == 0
+    assert d["simulation"]["ci_high"] < 1.0

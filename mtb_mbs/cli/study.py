@@ -86,6 +86,10 @@ def mc_table(res) -> str:
             p = "-" if c["p_unstable"] is None else f"{c['p_unstable']:.3f}"
             lines.append(f"  given {c['key']} = {c['value']!r}: {p} [{c['ci_low']:.3f}, {c['ci_high']:.3f}]  "
                          f"{c['n_unstable']}/{c['n']}")
+        if d["simulation"]:
+            q = d["simulation"]
+            lines.append(f"  simulated vibrations grow: {q['p_growing']:.3f} [{q['ci_low']:.3f}, {q['ci_high']:.3f}]  "
+                         f"{q['n_growing']}/{q['n']}")
         h = d["hopf_onset_v_kmh"]
         if h:
             lines.append(f"  onset Hopf velocity: median {h['q50']:.1f} km/h (5-95 %: {h['q05']:.1f}-{h['q95']:.1f}),"

@@ -15,6 +15,8 @@ failed samples are counted, n_failed, and left out):
     z = Φ⁻¹(1 − α/2) (Wilson 1927; Agresti & Coull 1998: close to nominal coverage);
   - Clopper–Pearson (exact):  [B(α/2; k, n − k + 1), B(1 − α/2; k + 1, n − k)],
     B the beta quantile (coverage ≥ 1 − α, conservative).
+* With a time simulation per sample (``simulate``): the share of samples whose
+  simulated vibrations grow, with its interval (``simulation``).
 * **Hopf points** of the critical pair along the braking (descending velocity):
   "loss" = onset of instability, "regain" = its end; their velocities and
   frequencies as quantiles and histograms. **Critical frequency** of an
@@ -232,6 +234,13 @@ def montecarlo_summary(study: Study, results: list[dict]) -> dict:
                 lo, hi = binomial_interval(k, m, conf, method)
                 cond.append({"key": dist.key, "value": val, "n": m, "n_unstable": k,
                              "p_unstable": float(k / m) if m else None, "ci_low": lo, "ci_high": hi})
+        sims = [r["simulation"].get("vibrations_grow") for r in ok if isinstance(r.get("simulation"), dict)]
+        sims = [bool(g) for g in sims if g is not None]
+        sim = None
+        if sims:                       # the time simulations' verdict (vibrations that grow)
+            lo, hi = binomial_interval(sum(sims), len(sims), conf, method)
+            sim = {"n": len(sims), "n_growing": sum(sims), "p_growing": sum(sims) / len(sims),
+                   "ci_low": lo, "ci_high": hi}
         hopf = [(r["sample"], h) for r in ok for h in r.get("hopf", [])]
         unstable = [r for r, u in zip(ok, overall) if u]
         y = np.array([r["max_real_overall"] for r in ok], float)
@@ -246,6 +255,7 @@ def montecarlo_summary(study: Study, results: list[dict]) -> dict:
             "failed": [r["name"] for r in rs if r.get("status") != "ok"],
             "probability": probs,
             "conditional": cond,
+            "simulation": sim,
             "hopf_onset_v_kmh": _quantiles([h["v_kmh"] for _, h in hopf if h["kind"] == "loss"]),
             "hopf_end_v_kmh": _quantiles([h["v_kmh"] for _, h in hopf if h["kind"] == "regain"]),
             "hopf_onset_freq_hz": _quantiles([h["freq_hz"] for _, h in hopf if h["kind"] == "loss"]),
