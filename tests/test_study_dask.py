@@ -175,3 +175,40 @@ def test_interrupt_says_how_many_variants_are_finished_and_a_rerun_resumes(tmp_p
     import json
     js = json.loads(done.stdout)
     assert len(js["loaded"]) == n_done and len(js["computed"]) == 8 - n_done
+
+
+@pytest.mark.slow
+def test_a_lost_scheduler_is_one_clear_error_and_the_rerun_resumes(tmp_path, capfd):
+    """The cluster's scheduler dies mid-study: one error naming the cluster, how many
+    variants are finished and that a rerun resumes; no traceback from distributed's logs."""
+    from distributed import LocalCluster
+
+    path = tmp_path / "slow.toml"
+    path.write_text(textwrap.dedent(SLOW))
+    st = S.load_study(path)
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=logging.CRITICAL)
+    box = {}
+
+    def run():
+        try:
+            S.run_study(st, tmp_path / "out", progress=False, plots=False, scheduler=cluster.scheduler_address)
+        except BaseException as exc:            # noqa: BLE001 - asserted below
+            box["exc"] = exc
+
+    th = threading.Thread(target=run)
+    th.start()
+    vdir = tmp_path / "out" / "variants"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (vdir.is_dir() and list(vdir.glob("*.json"))):
+        time.sleep(0.05)
+    cluster.close()
+    th.join(120)
+    assert not th.is_alive()
+    exc = box.get("exc")
+    n_done = len(list(vdir.glob("*.json")))
+    assert isinstance(exc, StudyEngineError), exc
+    assert cluster.scheduler_address in str(exc) and f"{n_done} of 8 variants finished; a rerun resumes" in str(exc)
+    assert "Traceback" not in capfd.readouterr().err
+    res = S.run_study(st, tmp_path / "out", progress=False, plots=False)
+    assert len(res.loaded) == n_done and len(res.computed) == 8 - n_done

@@ -31,6 +31,7 @@ docs/architecture.md.
 """
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 from dataclasses import dataclass
@@ -41,6 +42,10 @@ CONNECT_TIMEOUT_S = 20.0        # waiting for an existing scheduler (--scheduler
 
 class StudyEngineError(ValueError):
     """The execution engine cannot run (no scheduler at the address, workers without mtb_mbs, ...)."""
+
+
+class SchedulerUnreachable(StudyEngineError):
+    """No scheduler at the --scheduler address (nothing was computed)."""
 
 
 class StudyInterrupted(KeyboardInterrupt):
@@ -98,7 +103,7 @@ def _connect(engine: Engine, n_items: int):
         try:
             client = Client(engine.scheduler, timeout=f"{CONNECT_TIMEOUT_S}s", set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:
-            raise StudyEngineError(f"--scheduler {engine.scheduler}: no dask scheduler reachable there "
+            raise SchedulerUnreachable(f"--scheduler {engine.scheduler}: no dask scheduler reachable there "
                                    f"({type(exc).__name__}: {exc}); start one with `dask scheduler` "
                                    "and workers with `dask worker ADDRESS` (README)") from None
         return client, None
@@ -110,6 +115,19 @@ def _connect(engine: Engine, n_items: int):
         cluster.close()
         raise
     return client, cluster
+
+
+@contextlib.contextmanager
+def _quiet_distributed():
+    """distributed's own log records (connection retries with tracebacks, heartbeat failures at
+    shutdown) stay out of the terminal: every failure reaches the caller as an exception."""
+    log = logging.getLogger("distributed")
+    level = log.level
+    log.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        log.setLevel(level)
 
 
 def run_tasks(func: Callable[[Any, Any], Any], shared: Any, items: Sequence, keys: Sequence[str],
@@ -124,8 +142,14 @@ def run_tasks(func: Callable[[Any, Any], Any], shared: Any, items: Sequence, key
         for it in items:
             on_done(it, func(shared, it))
         return
+    with _quiet_distributed():
+        _run_dask(func, shared, items, keys, on_done, on_error, engine, prefix)
+
+
+def _run_dask(func, shared, items, keys, on_done, on_error, engine, prefix) -> None:
     from distributed import as_completed
     from distributed.client import FutureCancelledError
+    from distributed.comm.core import CommClosedError
     from distributed.scheduler import KilledWorker
 
     client, cluster = _connect(engine, len(items))
@@ -145,7 +169,12 @@ def run_tasks(func: Callable[[Any, Any], Any], shared: Any, items: Sequence, key
                          f"crash in a native library?): {exc}")
                 continue
             except FutureCancelledError as exc:
-                raise StudyEngineError(f"task {fut.key} was cancelled by the cluster ({exc})") from None
+                why = "lost the connection to the scheduler" if "connection-lost" in str(exc) else str(exc)
+                raise StudyEngineError(f"{engine.describe()}: the cluster cancelled the study's tasks "
+                                       f"({why})") from None
+            except CommClosedError as exc:
+                raise StudyEngineError(f"{engine.describe()}: lost the connection to the cluster "
+                                       f"({type(exc).__name__}: {exc})") from None
             except (ModuleNotFoundError, ImportError) as exc:
                 raise StudyEngineError(f"the dask workers cannot import what the study needs ({exc}): "
                                        "install the same mtb-mbs on every worker machine (README)") from None

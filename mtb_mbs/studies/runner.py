@@ -31,7 +31,8 @@ from typing import Any
 import numpy as np
 
 from mtb_mbs.model.params import BrakeParams, ParameterError
-from mtb_mbs.studies.engine import Engine, StudyInterrupted, run_tasks
+from mtb_mbs.studies.engine import (Engine, SchedulerUnreachable, StudyEngineError, StudyInterrupted,
+                                    run_tasks)
 from mtb_mbs.studies.spec import FORMAT, HOPF_TOL_KMH, KMH, Study, Variant, load_study
 from mtb_mbs.studies.summary import StudyResult, _csv_text, summary_row, write_plots
 # ---------------------------------------------------------------------------
@@ -327,6 +328,13 @@ def run_study(study: Study | str | Path, out_dir: str | Path, *, progress: bool 
     except KeyboardInterrupt:
         bar.close()
         raise StudyInterrupted(len(done), len(st.variants)) from None
+    except SchedulerUnreachable:
+        bar.close()
+        raise
+    except StudyEngineError as exc:
+        bar.close()
+        raise StudyEngineError(f"{exc}; {len(done)} of {len(st.variants)} variants finished; "
+                               "a rerun resumes") from None
     bar.close()
     results = [done[v.name] for v in st.variants]
     computed = [v.name for v in st.variants if v.name in timing]
