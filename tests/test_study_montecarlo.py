@@ -421,3 +421,33 @@ def test_simulation_per_sample_gives_the_share_of_growing_vibrations(tmp_path):
     assert d["probability"][0]["n_unstable"] == 0          # well damped: linearly stable at 20 km/h
     assert d["simulation"]["n"] == 2 and d["simulation"]["n_growing"] == 0
     assert d["simulation"]["ci_high"] < 1.0
+
+
+def test_growth_exponent_integrates_the_positive_growth_rate_exactly():
+    """σ(v) = 1 − |v − 10 km/h| / 5 km/h (1/s) on a grid through its zeros: a triangle of
+    height 1 1/s and base 10 km/h, ∫σ⁺ dv = 0.5 · 10/3.6 m/s; Λ = that / a."""
+    v = np.linspace(0.0, 20.0, 41)
+    sigma = 1.0 - np.abs(v - 10.0) / 5.0
+    assert P.growth_exponent(v, sigma, 1.5) == pytest.approx(0.5 * 10.0 / 3.6 / 1.5, rel=1e-12)
+    # zeros between grid points: the positive part is still integrated exactly (linear pieces)
+    v2 = np.array([0.0, 3.0, 7.7, 12.4, 17.1, 20.0])
+    s2 = np.interp(v2, v, sigma)
+    exact = 0.0
+    for a, b in zip(v2[:-1], v2[1:]):
+        x = np.linspace(a, b, 200001)
+        exact += np.trapezoid(np.maximum(np.interp(x, v2, s2), 0.0), x / 3.6)
+    assert P.growth_exponent(v2, s2, 2.0) == pytest.approx(exact / 2.0, rel=1e-6)
+    assert P.growth_exponent(v, -np.ones_like(v), 1.0) == 0.0
+
+
+def test_growing_samples_are_a_subset_of_the_unstable_ones(tmp_path):
+    text = MC.replace("N_SAMPLES", "10").replace("seed = 11", "seed = 11\n    deceleration_m_s2 = 1.5\n    growth_factor = 20.0")
+    res = S.run_study(S.load_study(write(tmp_path, text)), tmp_path / "out", progress=False, plots=False)
+    for d in res.montecarlo["designs"]:
+        g = d["growth"]
+        assert g["deceleration_m_s2"] == 1.5 and g["n"] == d["n"]
+        assert g["n_growing"] <= d["probability"][0]["n_unstable"]
+    rs = [r for r in res.variants if r["design"] == "ref" and r["status"] == "ok"]
+    lam = [P.growth_exponent(r["v_kmh"], r["max_real"], 1.5) for r in rs]
+    assert res.montecarlo["designs"][0]["growth"]["n_growing"] == sum(x > np.log(20.0) for x in lam)
+    assert any(x > 0 for x in lam)

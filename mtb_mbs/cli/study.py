@@ -86,6 +86,10 @@ def mc_table(res) -> str:
             p = "-" if c["p_unstable"] is None else f"{c['p_unstable']:.3f}"
             lines.append(f"  given {c['key']} = {c['value']!r}: {p} [{c['ci_low']:.3f}, {c['ci_high']:.3f}]  "
                          f"{c['n_unstable']}/{c['n']}")
+        if d["growth"]:
+            q = d["growth"]
+            lines.append(f"  grows x{q['growth_factor']:g} braking at {q['deceleration_m_s2']:g} m/s²: "
+                         f"{q['p_growing']:.3f} [{q['ci_low']:.3f}, {q['ci_high']:.3f}]  {q['n_growing']}/{q['n']}")
         if d["simulation"]:
             q = d["simulation"]
             lines.append(f"  simulated vibrations grow: {q['p_growing']:.3f} [{q['ci_low']:.3f}, {q['ci_high']:.3f}]  "

@@ -15,6 +15,15 @@ failed samples are counted, n_failed, and left out):
     z = Φ⁻¹(1 − α/2) (Wilson 1927; Agresti & Coull 1998: close to nominal coverage);
   - Clopper–Pearson (exact):  [B(α/2; k, n − k + 1), B(1 − α/2; k + 1, n − k)],
     B the beta quantile (coverage ≥ 1 − α, conservative).
+* **Growth along the braking** (optional, ``deceleration_m_s2`` = a): a braking
+  at constant deceleration passes the velocities at dv/dt = −a, so a linear
+  mode grows by exp(Λ) with the growth exponent
+  Λ = ∫ max(0, max Re λ(v)) dv / a  (v in m/s; max Re λ linear between the
+  grid velocities, its positive part integrated exactly). A sample "grows" when
+  exp(Λ) > ``growth_factor`` G (default 100: from a disturbance level to a
+  vibration 100 times larger); P(Λ > ln G) with its interval. Linear instability
+  is necessary for growing vibrations, not sufficient: a short unstable window
+  crossed quickly lets the amplitude grow little.
 * With a time simulation per sample (``simulate``): the share of samples whose
   simulated vibrations grow, with its interval (``simulation``).
 * **Hopf points** of the critical pair along the braking (descending velocity):
@@ -164,6 +173,25 @@ def first_order_index(x, y, categorical: bool = False) -> float | None:
 # summary
 
 
+def growth_exponent(v_kmh, re, deceleration_m_s2: float) -> float:
+    """Λ = ∫ max(0, re(v)) dv / a over the grid (re linear between the velocities; module docstring)."""
+    v = np.asarray(v_kmh, float) / 3.6
+    r = np.asarray(re, float)
+    order = np.argsort(v)
+    v, r = v[order], r[order]
+    total = 0.0
+    for j in range(len(v) - 1):
+        a, b, h = r[j], r[j + 1], v[j + 1] - v[j]
+        if not (np.isfinite(a) and np.isfinite(b)):
+            continue
+        if a >= 0 and b >= 0:
+            total += 0.5 * (a + b) * h
+        elif a > 0 or b > 0:                     # one sign change: the positive triangle
+            pos = max(a, b)
+            total += 0.5 * pos * pos / (abs(a) + abs(b)) * h
+    return float(total / deceleration_m_s2)
+
+
 def band_edges(study: Study) -> list[float]:
     """The study's band edges (km/h), else the default edges inside its velocity range."""
     if study.sample is not None and study.sample.bands_kmh:
@@ -234,6 +262,16 @@ def montecarlo_summary(study: Study, results: list[dict]) -> dict:
                 lo, hi = binomial_interval(k, m, conf, method)
                 cond.append({"key": dist.key, "value": val, "n": m, "n_unstable": k,
                              "p_unstable": float(k / m) if m else None, "ci_low": lo, "ci_high": hi})
+        growth = None
+        if spec.deceleration_m_s2:
+            lam = np.array([growth_exponent(r["v_kmh"], [np.nan if x is None else x for x in r["max_real"]],
+                                            spec.deceleration_m_s2) for r in ok])
+            k = int(np.sum(lam > math.log(spec.growth_factor)))
+            lo, hi = binomial_interval(k, n, conf, method)
+            growth = {"deceleration_m_s2": spec.deceleration_m_s2, "growth_factor": spec.growth_factor,
+                      "n": n, "n_growing": k, "p_growing": float(k / n) if n else None,
+                      "ci_low": lo, "ci_high": hi,
+                      "growth_exponent_of_unstable": _quantiles(lam[overall])}
         sims = [r["simulation"].get("vibrations_grow") for r in ok if isinstance(r.get("simulation"), dict)]
         sims = [bool(g) for g in sims if g is not None]
         sim = None
@@ -256,6 +294,7 @@ def montecarlo_summary(study: Study, results: list[dict]) -> dict:
             "probability": probs,
             "conditional": cond,
             "simulation": sim,
+            "growth": growth,
             "hopf_onset_v_kmh": _quantiles([h["v_kmh"] for _, h in hopf if h["kind"] == "loss"]),
             "hopf_end_v_kmh": _quantiles([h["v_kmh"] for _, h in hopf if h["kind"] == "regain"]),
             "hopf_onset_freq_hz": _quantiles([h["freq_hz"] for _, h in hopf if h["kind"] == "loss"]),

@@ -8,6 +8,9 @@
     bands_kmh = [0.5, 5, 10, 20, 40]   # optional: velocity band edges for P(unstable) (default: 5 bands)
     confidence = 0.95               # optional: level of the probability intervals
     interval = "wilson"             # optional: "wilson" (default) | "clopper-pearson"
+    deceleration_m_s2 = 1.5         # optional: braking deceleration for the growth along the braking
+    growth_factor = 100.0           # optional (default 100): "vibrations grow" when the amplitude
+                                    # grows by this factor while braking through the unstable range
 
     [sample.dist]                   # one distribution per dotted parameter key
     damping.modal_damping_ratio = {dist = "uniform", low = 0.005, high = 0.015}
@@ -64,7 +67,8 @@ from scipy.special import ndtr, ndtri
 from mtb_mbs.model.params import ParameterError
 
 DISTS = ("normal", "lognormal", "uniform", "choice")
-SAMPLE_KEYS = ("n", "seed", "dist", "correlation", "bands_kmh", "confidence", "interval")
+SAMPLE_KEYS = ("n", "seed", "dist", "correlation", "bands_kmh", "confidence", "interval",
+               "deceleration_m_s2", "growth_factor")
 INTERVALS = ("wilson", "clopper-pearson")
 N_SAMPLE_MAX = 1_000_000
 CUSTOM_TABLES = ("friction.custom", "friction.endpiece_custom")
@@ -155,6 +159,8 @@ class SampleSpec:
     bands_kmh: tuple = ()              # band edges, ascending ((): from the velocities)
     confidence: float = 0.95
     interval: str = "wilson"
+    deceleration_m_s2: float | None = None   # braking deceleration for the growth exponent
+    growth_factor: float = 100.0
     chol: Any = field(default=None, compare=False, repr=False)   # Cholesky factor of R (continuous keys)
 
     @property
@@ -165,7 +171,8 @@ class SampleSpec:
         return {"n": self.n, "seed": self.seed, "dist": {d.key: d.describe() for d in self.dists},
                 "correlation": [{"keys": [a, b], "rho": r} for a, b, r in self.correlation],
                 "bands_kmh": list(self.bands_kmh), "confidence": self.confidence,
-                "interval": self.interval}
+                "interval": self.interval, "deceleration_m_s2": self.deceleration_m_s2,
+                "growth_factor": self.growth_factor}
 
     def draw(self, i: int) -> dict:
         """Values of sample i (key -> value), from its own generator (module docstring)."""
@@ -362,8 +369,14 @@ def sample_from_dict(table, src: str) -> SampleSpec:
     iv = table.get("interval", "wilson")
     if iv not in INTERVALS:
         raise ParameterError(f"{where}.interval = {iv!r}: must be one of {', '.join(INTERVALS)}")
+    dec = (_num(f"{where}.deceleration_m_s2", table["deceleration_m_s2"], 0.0, 10.0, lo_open=True)
+           if "deceleration_m_s2" in table else None)
+    if "growth_factor" in table and dec is None:
+        raise ParameterError(f"{where}.growth_factor: needs sample.deceleration_m_s2 (the braking that "
+                             "passes through the unstable range)")
+    gf = _num(f"{where}.growth_factor", table.get("growth_factor", 100.0), 1.0, 1e12, lo_open=True)
     return SampleSpec(n=n, seed=seed, dists=dists, correlation=tuple(corr), bands_kmh=bands,
-                      confidence=conf, interval=iv, chol=chol)
+                      confidence=conf, interval=iv, deceleration_m_s2=dec, growth_factor=gf, chol=chol)
 
 
 def sample_overrides(draw: Mapping, base_custom: Mapping[str, Any], src: str) -> dict:
