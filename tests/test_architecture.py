@@ -25,14 +25,15 @@ PACKAGES = ("geometry", "electromagnetics", "mtb_mbs")
 # subpackage of mtb_mbs -> the subpackages it may import (besides itself,
 # geometry and electromagnetics); the layers, bottom to top
 LAYERS = {
+    "output": set(),
     "model": set(),
-    "stability": {"model"},
-    "reduced": {"model", "stability"},
-    "mbs": {"model", "stability"},
-    "report": {"model", "mbs"},
-    "studies": {"model", "stability", "reduced", "mbs", "report"},
-    "validation": {"model", "stability", "reduced", "mbs"},
-    "cli": {"model", "stability", "reduced", "mbs", "report", "studies", "validation"},
+    "stability": {"model", "output"},
+    "reduced": {"model", "stability", "output"},
+    "mbs": {"model", "stability", "output"},
+    "report": {"model", "mbs", "output"},
+    "studies": {"model", "stability", "reduced", "mbs", "report", "output"},
+    "validation": {"model", "stability", "reduced", "mbs", "output"},
+    "cli": {"model", "stability", "reduced", "mbs", "report", "studies", "validation", "output"},
 }
 
 

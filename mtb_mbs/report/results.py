@@ -1,49 +1,23 @@
 """Results directory of `mtb-mbs run` (docs/architecture.md): timeseries.npz/.csv,
 params.json, summary.json and PNG plots. Every file is written atomically
-(temporary file in the same directory, then ``os.replace``).
+(:mod:`mtb_mbs.output.atomic`).
 """
 from __future__ import annotations
 
 import io
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from mtb_mbs.model.params import params_hash, params_to_dict
+from mtb_mbs.output.atomic import atomic_write_bytes, atomic_write_text  # noqa: F401  (re-exported)
 
 NPZ_KEYS = ("t", "v_v", "q", "qd", "phi", "i_branch", "F_N", "F_R", "v_rel", "gap", "F_pad", "F_brake",
             "P_mech", "E_mech")
 
 
 # ---------------------------------------------------------------- atomic writes
-def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
-    """Write `data` to `path` via a temporary file in the same directory and os.replace."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    return path
-
-
-def atomic_write_text(path, text: str) -> Path:
-    return atomic_write_bytes(path, text.encode("utf-8"))
-
-
 def write_json(path, obj) -> Path:
     return atomic_write_text(path, json.dumps(_jsonable(obj), indent=2, sort_keys=False) + "\n")
 

@@ -4,11 +4,10 @@ overlays (atomic writes).
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
+from mtb_mbs.output.atomic import atomic_write_bytes
 from mtb_mbs.validation.cases import HOPF_VARIANTS
 from mtb_mbs.validation.chain import ChainResult
 from mtb_mbs.validation.runner import ValidationReport
@@ -41,25 +40,12 @@ def format_chain(c: ChainResult) -> str:
     return "\n".join(lines)
 
 
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def _save_fig(fig, path: Path) -> None:
     import io
 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
-    _atomic_write_bytes(path, buf.getvalue())
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def write_report(rep: ValidationReport, outdir) -> Path:
@@ -139,8 +125,8 @@ def write_report(rep: ValidationReport, outdir) -> Path:
         figs.append(("Post-critical yaw of corner 1", "limit_cycle.png"))
     md = [render_markdown(rep), "", "## Figures", ""]
     md += [f"### {title}\n\n![{title}]({name})\n" for title, name in figs]
-    _atomic_write_bytes(out / "report.md", "\n".join(md).encode())
-    _atomic_write_bytes(out / "validation.json", json.dumps(rep.as_dict(), indent=2, default=_json).encode())
+    atomic_write_bytes(out / "report.md", "\n".join(md).encode())
+    atomic_write_bytes(out / "validation.json", json.dumps(rep.as_dict(), indent=2, default=_json).encode())
     return out / "report.md"
 
 

@@ -1,0 +1,493 @@
+"""A results directory is one run or nothing.
+
+:class:`ResultSet` is the write protocol of every command with an output
+directory (``run``, ``stability -o``, ``study -o``, ``validate -o``):
+
+1. **pre-flight** (before anything is computed): the target is a directory or
+   can be created, it is not a file, its file system is writable and has room
+   for ``expected_bytes``; an existing result set is replaced only with
+   ``force`` and a directory that is not a result set is never touched;
+2. **lock**: ``.<name>.lock`` beside the target, ``flock``-ed for the whole
+   write; a second writer gets :class:`OutputBusy` naming the holder. The
+   kernel drops the lock of a killed process, so a lock is never stale;
+3. **stale cleanup**: temporary siblings ``.<name>.tmp-*`` / ``.<name>.old-*``
+   of a killed run are removed (under the lock they cannot be anybody's);
+4. everything is written into a temporary sibling (``ResultSet.path``);
+5. **commit** on a normal exit: ``MANIFEST.json`` (size and SHA-256 of every
+   file) is written last, then the directory is moved into place in one
+   step (``rename`` onto an absent or empty target, ``renameat2(
+   RENAME_EXCHANGE)`` with an old set, which is then removed); signals are
+   held back during the commit;
+6. on any exception (a bug, ``KeyboardInterrupt``, a full disk) the temporary
+   directory is removed and the old set is untouched; file-system faults are
+   re-raised as :class:`OutputError` naming the target and what happened.
+
+``resume=True`` (a study) writes into a fixed ``.<name>.partial`` that
+survives an interrupt or fault, so that a rerun continues from it.
+
+Readers use :func:`verify` (the files match the manifest) and writers that
+add a file to a committed set (``animate`` into a run's directory) use
+:func:`add_files`.
+"""
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import ctypes.util
+import datetime as _dt
+import errno
+import fcntl
+import hashlib
+import json
+import os
+import shutil
+import signal
+import socket
+import sys
+import threading
+from pathlib import Path
+
+from mtb_mbs.output.atomic import atomic_write_bytes
+
+MANIFEST = "MANIFEST.json"
+FORMAT = "mtb-mbs-result-set/1"
+#: file sets that mark a results directory of an mtb-mbs version without a manifest
+#: (``force`` may replace those, never a directory of anything else)
+LEGACY_MARKERS = ({"summary.json", "timeseries.npz"}, {"summary.json", "summary.csv"},
+                  {"stability.json"}, {"validation.json", "report.md"})
+#: free space kept beyond the expected size (file-system metadata, rounding to blocks)
+RESERVE_BYTES = 1 << 20
+#: OSError numbers that mean "the file system cannot take the results"
+WRITE_FAULTS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EIO,
+                errno.EFBIG, errno.ENOTDIR, errno.EISDIR, errno.ENAMETOOLONG, errno.EMLINK}
+
+
+class OutputError(Exception):
+    """The output location cannot take the results (CLI exit code 4)."""
+
+    exit_code = 4
+
+
+class OutputBusy(OutputError):
+    """Another process is writing into the same output location (CLI exit code 5)."""
+
+    exit_code = 5
+
+
+def _reason(exc: OSError) -> str:
+    return exc.strerror or str(exc)
+
+
+def _human(n: float) -> str:
+    for unit in ("B", "kB", "MB", "GB", "TB"):
+        if abs(n) < 1000 or unit == "TB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1000.0
+    return f"{n:.1f} TB"
+
+
+def _existing_ancestor(path: Path) -> Path:
+    p = path
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    return p
+
+
+def free_bytes(path: str | Path) -> int:
+    """Bytes available to this user on the file system that holds (or would hold) ``path``."""
+    st = os.statvfs(_existing_ancestor(Path(path).absolute()))
+    return int(st.f_bavail) * int(st.f_frsize)
+
+
+def _make_parent(target: Path, what: str) -> Path:
+    """Create the parent of ``target``; OutputError if a component is a file or not writable."""
+    parent = target.parent
+    for anc in [parent, *parent.parents]:
+        if anc.exists() and not anc.is_dir():
+            raise OutputError(f"{what} '{target}': '{anc}' is a file, not a directory")
+        if anc.is_dir():
+            break
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"{what} '{target}': cannot create '{parent}' ({_reason(exc)})") from None
+    return parent
+
+
+def _check_room(target: Path, expected_bytes: int, what: str) -> None:
+    need = int(expected_bytes) + RESERVE_BYTES
+    free = free_bytes(target.parent)
+    if expected_bytes > 0 and free < need:
+        raise OutputError(f"{what} '{target}': not enough free space on its file system: "
+                          f"{_human(free)} free, about {_human(need)} needed")
+
+
+def check_output_file(path: str | Path, expected_bytes: int = 0, *, what: str = "output file") -> Path:
+    """Pre-flight of a single output file (e.g. ``animate -o FILE.html``): not a directory,
+    its directory exists or can be created and is writable, room for ``expected_bytes``."""
+    path = Path(path)
+    if path.is_dir():
+        raise OutputError(f"{what} '{path}': is a directory")
+    parent = _make_parent(path, what)
+    try:
+        probe = parent / f".{path.name}.probe-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise OutputError(f"{what} '{path}': cannot write in '{parent}' ({_reason(exc)})") from None
+    _check_room(path, expected_bytes, what)
+    return path
+
+
+# ------------------------------------------------------------------ lock
+class DirectoryLock:
+    """Exclusive, non-blocking ``flock`` on ``.<name>.lock`` beside ``target``.
+
+    The lock file holds the holder's pid, host, start time and command, for
+    the message of a second writer. The kernel releases the lock when the
+    holder dies (also SIGKILL), so it never goes stale.
+    """
+
+    def __init__(self, target: str | Path, what: str = "results directory"):
+        self.target = Path(target)
+        self.path = self.target.parent / f".{self.target.name}.lock"
+        self.what = what
+        self._fd: int | None = None
+
+    def acquire(self) -> "DirectoryLock":
+        for _ in range(20):
+            try:
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            except OSError as exc:
+                raise OutputError(f"{self.what} '{self.target}': cannot create the lock file "
+                                  f"'{self.path}' ({_reason(exc)})") from None
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = _read_holder(fd)
+                os.close(fd)
+                raise OutputBusy(f"{self.what} '{self.target}' is being written by another mtb-mbs "
+                                 f"process ({holder}); wait for it to finish or choose another "
+                                 f"output directory") from None
+            # the file may have been unlinked by the previous holder between open and flock
+            try:
+                same = os.fstat(fd).st_ino == os.stat(self.path).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+            os.close(fd)
+        else:  # pragma: no cover - needs a pathological race
+            raise OutputBusy(f"{self.what} '{self.target}': could not take the lock '{self.path}'")
+        info = {"pid": os.getpid(), "host": socket.gethostname(),
+                "since": _dt.datetime.now().isoformat(timespec="seconds"),
+                "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]])}
+        try:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, (json.dumps(info) + "\n").encode(), 0)
+        except OSError:
+            pass  # the lock holds without the note (e.g. a full disk)
+        self._fd = fd
+        return self
+
+    def release(self) -> None:
+        if self._fd is None:
+            return
+        try:
+            os.unlink(self.path)
+        except OSError:
+            pass
+        os.close(self._fd)
+        self._fd = None
+
+    def __enter__(self):
+        return self.acquire()
+
+    def __exit__(self, *exc):
+        self.release()
+
+
+def _read_holder(fd: int) -> str:
+    try:
+        info = json.loads(os.pread(fd, 4096, 0).decode() or "{}")
+    except (OSError, ValueError):
+        info = {}
+    if not info:
+        return "holder unknown"
+    return f"pid {info.get('pid')} on {info.get('host')}, since {info.get('since')}: {info.get('command')}"
+
+
+# ------------------------------------------------------------------ manifest
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _files(root: Path) -> list[str]:
+    return sorted(str(p.relative_to(root)) for p in root.rglob("*")
+                  if p.is_file() and p.name != MANIFEST and not p.name.startswith("."))
+
+
+def read_manifest(path: str | Path) -> dict | None:
+    """The manifest of a result set, None if there is none; OutputError if it is unreadable."""
+    m = Path(path) / MANIFEST
+    if not m.is_file():
+        return None
+    try:
+        d = json.loads(m.read_text())
+    except (OSError, ValueError) as exc:
+        raise OutputError(f"'{m}': unreadable manifest ({exc})") from None
+    if not isinstance(d, dict) or d.get("format") != FORMAT or not isinstance(d.get("files"), dict):
+        raise OutputError(f"'{m}': not an mtb-mbs manifest (format {FORMAT})")
+    return d
+
+
+def verify(path: str | Path, *, hashes: bool = True, what: str = "results directory") -> dict:
+    """The manifest of ``path`` after checking that every listed file is there with its size
+    (and SHA-256); OutputError naming the first difference, or if there is no manifest."""
+    path = Path(path)
+    d = read_manifest(path)
+    if d is None:
+        raise OutputError(f"{what} '{path}': no {MANIFEST}, not a complete mtb-mbs result set")
+    for name, meta in d["files"].items():
+        f = path / name
+        if not f.is_file():
+            raise OutputError(f"{what} '{path}': '{name}' listed in {MANIFEST} is missing "
+                              "(incomplete or modified result set)")
+        if f.stat().st_size != meta.get("bytes") or (hashes and _sha256(f) != meta.get("sha256")):
+            raise OutputError(f"{what} '{path}': '{name}' does not match {MANIFEST} "
+                              "(modified after the run)")
+    return d
+
+
+def _write_manifest(root: Path, kind: str, meta: dict, created: str | None = None) -> dict:
+    files = {}
+    for name in _files(root):
+        f = root / name
+        files[name] = {"bytes": f.stat().st_size, "sha256": _sha256(f)}
+    d = {"format": FORMAT, "kind": kind,
+         "created": created or _dt.datetime.now().isoformat(timespec="seconds"),
+         "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]), **meta, "files": files}
+    atomic_write_bytes(root / MANIFEST, (json.dumps(d, indent=1) + "\n").encode())
+    return d
+
+
+def add_files(target: str | Path, files: dict[str, bytes], *, what: str = "results directory") -> dict:
+    """Add or replace files in a committed result set (under its lock; each file atomic,
+    the manifest rewritten last)."""
+    target = Path(target)
+    with DirectoryLock(target, what):
+        d = read_manifest(target)
+        try:
+            for name, data in files.items():
+                atomic_write_bytes(target / name, data)
+            if d is not None:
+                extra = {k: v for k, v in d.items() if k not in ("format", "kind", "created", "command", "files")}
+                d = _write_manifest(target, d.get("kind", "unknown"), extra)
+        except OSError as exc:
+            raise OutputError(f"{what} '{target}': writing {', '.join(files)} failed ({_reason(exc)})") from None
+    return d
+
+
+# ------------------------------------------------------------------ directory swap
+_RENAME_EXCHANGE = 2
+_AT_FDCWD = -100
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two directory entries atomically (Linux renameat2); False if unsupported."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    r = fn(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE)
+    if r == 0:
+        return True
+    e = ctypes.get_errno()
+    if e in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP):
+        return False
+    raise OSError(e, os.strerror(e), str(b))
+
+
+def _fsync_dir(path: Path) -> None:
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+@contextlib.contextmanager
+def _signals_held():
+    """SIGINT/SIGTERM are delivered after the block (the commit is not torn)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    sigs = {signal.SIGINT, signal.SIGTERM}
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _is_result_set(path: Path) -> bool:
+    if (path / MANIFEST).is_file():
+        return True
+    names = {p.name for p in path.iterdir()}
+    return any(m <= names for m in LEGACY_MARKERS)
+
+
+# ------------------------------------------------------------------ the protocol
+class ResultSet:
+    """Context manager that writes one complete result set or nothing (module docstring).
+
+    >>> with ResultSet("out", kind="run", force=args.force, expected_bytes=n) as rs:
+    ...     write_everything_into(rs.path)
+    """
+
+    def __init__(self, target: str | Path, *, kind: str, force: bool = False, expected_bytes: int = 0,
+                 resume: bool = False, what: str = "results directory", meta: dict | None = None,
+                 force_option: str = "--force"):
+        self.target = Path(target)
+        self.kind = kind
+        self.force = bool(force)
+        self.expected_bytes = int(expected_bytes)
+        self.resume = bool(resume)
+        self.what = what
+        self.meta = dict(meta or {})
+        self.force_option = force_option
+        self.notes: list[str] = []          # for the user (stale cleanup, ...)
+        self.lock = DirectoryLock(self.target, what)
+        self.path: Path | None = None        # where to write
+        self.manifest: dict | None = None    # after the commit
+
+    # sibling names
+    def _sibling(self, tag: str) -> Path:
+        return self.target.parent / f".{self.target.name}.{tag}"
+
+    @property
+    def partial_path(self) -> Path:
+        return self._sibling("partial")
+
+    def __enter__(self) -> "ResultSet":
+        t = self.target
+        if t.exists() and not t.is_dir():
+            raise OutputError(f"{self.what} '{t}': is a file, not a directory")
+        _make_parent(t, self.what)
+        self.lock.acquire()
+        try:
+            self._cleanup_stale()
+            self._check_target()
+            _check_room(t, self.expected_bytes, self.what)
+            if self.resume:
+                self.path = self.partial_path
+                if self.force and self.path.exists():
+                    shutil.rmtree(self.path)
+                self.path.mkdir(exist_ok=True)
+            else:
+                self.path = self._sibling(f"tmp-{os.getpid()}")
+                self.path.mkdir()
+        except OSError as exc:
+            self.lock.release()
+            raise OutputError(f"{self.what} '{t}': cannot write in '{t.parent}' ({_reason(exc)})") from None
+        except BaseException:
+            self.lock.release()
+            raise
+        return self
+
+    def _cleanup_stale(self) -> None:
+        parent, name = self.target.parent, self.target.name
+        olds = sorted(parent.glob(f".{name}.old-*"))
+        if not self.target.exists() and olds:       # killed between the two renames of a swap
+            os.rename(olds[0], self.target)
+            self.notes.append(f"restored the previous result set '{self.target}' from '{olds[0].name}' "
+                              "(a run was killed while replacing it)")
+            olds = olds[1:]
+        for p in [*parent.glob(f".{name}.tmp-*"), *olds]:
+            shutil.rmtree(p, ignore_errors=True)
+            self.notes.append(f"removed '{p}', left by an interrupted or killed run")
+
+    def _check_target(self) -> None:
+        t = self.target
+        if not t.is_dir() or not any(t.iterdir()):
+            return
+        if not _is_result_set(t):
+            raise OutputError(f"{self.what} '{t}': exists, is not empty and is not an mtb-mbs result "
+                              "set; choose a new or empty directory (nothing was changed)")
+        if not self.force:
+            d = None
+            with contextlib.suppress(OutputError):
+                d = read_manifest(t)
+            when = f" (written {d.get('created')} by `{d.get('command')}`)" if d else ""
+            raise OutputError(f"{self.what} '{t}': already holds a result set{when}; "
+                              f"{self.force_option} replaces it as a whole, or choose another "
+                              "output directory")
+
+    def file(self, name: str) -> Path:
+        """Path of ``name`` inside the set being written."""
+        return self.path / name
+
+    def __exit__(self, et, ev, tb):
+        try:
+            if et is None:
+                try:
+                    with _signals_held():
+                        self._commit()
+                except OSError as exc:
+                    self._discard()
+                    raise OutputError(self._fault_message(exc)) from None
+                return False
+            if self.resume and (issubclass(et, KeyboardInterrupt) or issubclass(et, (OSError, OutputError))):
+                pass            # keep the partial work for the rerun
+            else:
+                self._discard()
+            if issubclass(et, OSError) and not isinstance(ev, OutputError) and self._is_write_fault(ev):
+                raise OutputError(self._fault_message(ev)) from None
+            return False
+        finally:
+            self.lock.release()
+
+    def _is_write_fault(self, exc: OSError) -> bool:
+        if exc.errno in WRITE_FAULTS:
+            return True
+        fn = getattr(exc, "filename", None)
+        return bool(fn) and self.path is not None and str(fn).startswith(str(self.path))
+
+    def _fault_message(self, exc: OSError) -> str:
+        keep = (f"finished parts are kept in '{self.partial_path}' for a rerun" if self.resume
+                else "nothing was written")
+        old = "the previous result set is unchanged" if self.target.exists() else f"'{self.target}' was not created"
+        return f"{self.what} '{self.target}': writing failed ({_reason(exc)}); {keep}, {old}"
+
+    def _discard(self) -> None:
+        if self.path is not None and self.path.exists():
+            shutil.rmtree(self.path, ignore_errors=True)
+
+    def _commit(self) -> None:
+        src, t = self.path, self.target
+        self.manifest = _write_manifest(src, self.kind, self.meta)
+        _fsync_dir(src)
+        if not t.exists() or (t.is_dir() and not any(t.iterdir())):
+            os.rename(src, t)
+        elif _exchange(src, t):
+            shutil.rmtree(src, ignore_errors=True)     # src now holds the old set
+        else:
+            old = self._sibling(f"old-{os.getpid()}")
+            os.rename(t, old)
+            os.rename(src, t)
+            shutil.rmtree(old, ignore_errors=True)
+        _fsync_dir(t.parent)
+        self.path = t

@@ -1,0 +1,225 @@
+"""mtb_mbs.output.result_set: a results directory is one run or nothing (in-process)."""
+import errno
+import hashlib
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from mtb_mbs.output import (MANIFEST, DirectoryLock, OutputBusy, OutputError, ResultSet, add_files,
+                            native_messages, native_stdout_captured, verify)
+
+
+def _write(rs, files):
+    for name, text in files.items():
+        p = rs.path / name
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(text)
+
+
+def _siblings(d):
+    return sorted(p.name for p in d.parent.iterdir() if p.name.startswith(f".{d.name}."))
+
+
+def test_commit_writes_manifest_last_and_moves_the_set_into_place(tmp_path):
+    out = tmp_path / "a" / "out"
+    with ResultSet(out, kind="test", meta={"scenario": "x"}) as rs:
+        assert rs.path != out and rs.path.parent == out.parent and not out.exists()
+        _write(rs, {"s.json": "{}", "sub/t.csv": "1,2\n"})
+    m = json.loads((out / MANIFEST).read_text())
+    assert m["kind"] == "test" and m["scenario"] == "x"
+    assert set(m["files"]) == {"s.json", "sub/t.csv"}
+    assert m["files"]["sub/t.csv"] == {"bytes": 4, "sha256": hashlib.sha256(b"1,2\n").hexdigest()}
+    assert verify(out)["files"] == m["files"]
+    assert _siblings(out) == []          # no temporary directory, the lock file removed
+
+
+def test_an_exception_leaves_nothing_and_keeps_the_old_set(tmp_path):
+    out = tmp_path / "out"
+    with pytest.raises(RuntimeError):
+        with ResultSet(out, kind="test") as rs:
+            _write(rs, {"a": "1"})
+            raise RuntimeError("boom")
+    assert not out.exists() and _siblings(out) == []
+    with ResultSet(out, kind="test") as rs:
+        _write(rs, {"a": "old", "only_old": "x"})
+    with pytest.raises(KeyboardInterrupt):
+        with ResultSet(out, kind="test", force=True) as rs:
+            _write(rs, {"a": "new"})
+            raise KeyboardInterrupt
+    assert (out / "a").read_text() == "old" and (out / "only_old").is_file()
+    verify(out)
+    assert _siblings(out) == []
+
+
+def test_rerun_refuses_without_force_and_replaces_the_whole_set_with_it(tmp_path):
+    out = tmp_path / "out"
+    with ResultSet(out, kind="test") as rs:
+        _write(rs, {"a": "1", "plot.png": "p"})
+    with pytest.raises(OutputError, match="already holds a result set.*--force replaces it"):
+        with ResultSet(out, kind="test"):
+            pass
+    with ResultSet(out, kind="test", force=True) as rs:
+        _write(rs, {"a": "2"})                     # e.g. --no-plots this time
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "a"]   # no plot of the older run
+    assert (out / "a").read_text() == "2" and _siblings(out) == []
+
+
+def test_foreign_directory_is_never_replaced(tmp_path):
+    out = tmp_path / "home"
+    out.mkdir()
+    (out / "thesis.tex").write_text("precious")
+    for force in (False, True):
+        with pytest.raises(OutputError, match="not an mtb-mbs result set"):
+            with ResultSet(out, kind="test", force=force):
+                pass
+    assert [p.name for p in out.iterdir()] == ["thesis.tex"]
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with ResultSet(empty, kind="test") as rs:
+        _write(rs, {"a": "1"})
+    assert (empty / "a").is_file()
+
+
+def test_legacy_results_directory_is_replaced_only_with_force(tmp_path):
+    out = tmp_path / "old_version"
+    out.mkdir()
+    for f in ("summary.json", "timeseries.npz", "velocity.png"):
+        (out / f).write_text("x")
+    with pytest.raises(OutputError, match="already holds a result set"):
+        with ResultSet(out, kind="run"):
+            pass
+    with ResultSet(out, kind="run", force=True) as rs:
+        _write(rs, {"summary.json": "{}"})
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "summary.json"]
+
+
+def test_path_that_is_a_file(tmp_path):
+    f = tmp_path / "out"
+    f.write_text("x")
+    with pytest.raises(OutputError, match=f"'{f}': is a file, not a directory"):
+        with ResultSet(f, kind="test"):
+            pass
+    with pytest.raises(OutputError, match=f"'{f}' is a file, not a directory"):
+        with ResultSet(f / "sub", kind="test"):
+            pass
+    assert f.read_text() == "x" and sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_second_writer_gets_busy_with_the_holder(tmp_path):
+    out = tmp_path / "out"
+    with ResultSet(out, kind="test") as rs:
+        _write(rs, {"a": "1"})
+        with pytest.raises(OutputBusy, match=rf"being written by another mtb-mbs process \(pid {os.getpid()}"):
+            with ResultSet(out, kind="test", force=True):
+                pass
+        # another process sees the lock too
+        code = ("import sys; from mtb_mbs.output import DirectoryLock, OutputBusy\n"
+                "try:\n DirectoryLock(sys.argv[1]).acquire()\nexcept OutputBusy as e:\n print(e); sys.exit(5)")
+        r = subprocess.run([sys.executable, "-c", code, str(out)], capture_output=True, text=True)
+        assert r.returncode == 5 and "being written by another" in r.stdout
+    assert (out / "a").is_file()
+    DirectoryLock(out).acquire().release()     # free again
+
+
+def test_stale_temporary_directories_are_removed_with_a_note(tmp_path):
+    out = tmp_path / "out"
+    stale = tmp_path / ".out.tmp-99999"
+    stale.mkdir()
+    (stale / "timeseries.npz").write_text("half")
+    with ResultSet(out, kind="test") as rs:
+        _write(rs, {"a": "1"})
+    assert not stale.exists()
+    assert any("removed" in n and ".out.tmp-99999" in n for n in rs.notes)
+
+
+def test_killed_between_the_renames_of_a_swap_restores_the_old_set(tmp_path):
+    out = tmp_path / "out"
+    with ResultSet(out, kind="test") as rs:
+        _write(rs, {"a": "old"})
+    os.rename(out, tmp_path / ".out.old-4242")      # state after the first rename of the fallback swap
+    (tmp_path / ".out.tmp-4242").mkdir()
+    with ResultSet(out, kind="test", force=True) as rs:
+        assert (out / "a").read_text() == "old"
+        _write(rs, {"a": "new"})
+    assert (out / "a").read_text() == "new" and _siblings(out) == []
+    assert any("restored the previous result set" in n for n in rs.notes)
+
+
+def test_resume_keeps_the_partial_directory_on_interrupt(tmp_path):
+    out = tmp_path / "study"
+    with pytest.raises(KeyboardInterrupt):
+        with ResultSet(out, kind="study", resume=True) as rs:
+            _write(rs, {"variants/v1.json": "{}"})
+            raise KeyboardInterrupt
+    assert not out.exists() and (tmp_path / ".study.partial/variants/v1.json").is_file()
+    with ResultSet(out, kind="study", resume=True) as rs:
+        assert (rs.path / "variants/v1.json").is_file()        # the rerun continues from it
+        _write(rs, {"variants/v2.json": "{}", "summary.csv": "x"})
+    assert set(verify(out)["files"]) == {"variants/v1.json", "variants/v2.json", "summary.csv"}
+    assert _siblings(out) == []
+
+
+def test_verify_names_a_missing_or_modified_file(tmp_path):
+    out = tmp_path / "out"
+    with ResultSet(out, kind="test") as rs:
+        _write(rs, {"a": "1", "b": "2"})
+    (out / "a").write_text("9")
+    with pytest.raises(OutputError, match="'a' does not match MANIFEST.json"):
+        verify(out)
+    (out / "b").unlink()
+    with pytest.raises(OutputError, match="'b' listed in MANIFEST.json is missing"):
+        verify(out, hashes=False)
+    with pytest.raises(OutputError, match="no MANIFEST.json"):
+        verify(tmp_path)
+
+
+def test_add_files_updates_the_manifest(tmp_path):
+    out = tmp_path / "out"
+    with ResultSet(out, kind="run") as rs:
+        _write(rs, {"a": "1"})
+    add_files(out, {"animation.html": b"<html>"})
+    m = verify(out)
+    assert set(m["files"]) == {"a", "animation.html"} and m["kind"] == "run"
+
+
+def test_full_disk_while_writing_removes_the_partial_set(tmp_path, monkeypatch):
+    """Injected ENOSPC (the real full-disk test on a small tmpfs is in test_faults.py)."""
+    out = tmp_path / "out"
+    with ResultSet(out, kind="test") as rs:
+        _write(rs, {"a": "old"})
+    real = os.fsync
+    monkeypatch.setattr(os, "fsync", lambda fd: (_ for _ in ()).throw(OSError(errno.ENOSPC, "No space left on device")))
+    from mtb_mbs.output import atomic_write_bytes
+    with pytest.raises(OutputError, match=r"writing failed \(No space left on device\); nothing was written, "
+                                          r"the previous result set is unchanged"):
+        with ResultSet(out, kind="test", force=True) as rs:
+            atomic_write_bytes(rs.path / "a", b"new")
+    monkeypatch.setattr(os, "fsync", real)
+    assert (out / "a").read_text() == "old" and _siblings(out) == []
+
+
+def test_preflight_refuses_when_the_expected_size_does_not_fit(tmp_path):
+    with pytest.raises(OutputError, match="not enough free space on its file system"):
+        with ResultSet(tmp_path / "out", kind="test", expected_bytes=1 << 62):
+            raise AssertionError("must not start")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_native_output_on_fd1_is_caught_and_explained():
+    code = r"""
+import os, sys
+from mtb_mbs.output import native_stdout_captured, native_messages
+with native_stdout_captured() as cap:
+    os.write(1, b" ** On entry to DGEHRD parameter number  2 had an illegal value\n")
+    print("python table row")
+    os.write(1, b"******************************\nDYNAMIC SOLVER FAILED:\n  use showHints=True to show helpful information\n")
+sys.stderr.write("\n".join(native_messages(cap.text)))
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == "python table row\n"                       # only Python's own output on stdout
+    assert "LAPACK routine DGEHRD rejected argument 2" in r.stderr and "DYNAMIC" not in r.stderr
+    assert native_messages("") == [] and native_messages("hello\n") == ["native library output: hello"]
