@@ -352,9 +352,11 @@ def test_cli_animate(results, tmp_path, capsys):
     meta = anim.read_animation_html(out)["meta"]
     assert meta["n_frames"] == 10 and meta["scale"] == 100.0
     assert (tmp_path / "cs.png").is_file()
+    from mtb_mbs.cli.app import run_command
     args = parser.parse_args(["animate", str(results), "-o", str(out), "--scale", "-2"])
-    assert args.func(args) == 2
-    assert "scale" in capsys.readouterr().err
+    assert run_command(args) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("mtb-mbs: error: ") and "scale" in err
 
 
 # --------------------------------------------------------------------------- size

@@ -34,11 +34,11 @@ def _short(tmp_path, name="constant_velocity", **man):
 
 
 def _cli(argv):
+    from mtb_mbs.cli.app import run_command
     ap = argparse.ArgumentParser()
     sub = ap.add_subparsers(dest="command", required=True)
     cli_run.register(sub)
-    args = ap.parse_args(argv)
-    return args.func(args)
+    return run_command(ap.parse_args(argv))
 
 
 def test_run_writes_results_directory(tmp_path):

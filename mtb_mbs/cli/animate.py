@@ -25,11 +25,12 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--t1", type=float, default=None, metavar="S", help="end time in s (default: last sample)")
     p.add_argument("--scale", type=float, default=None, metavar="X",
                    help="vibration amplification (default: peak magnet-end displacement = 5 %% of magnet length)")
-    p.add_argument("--fps", type=int, default=30, metavar="N", help="frames per second (default 30)")
+    p.add_argument("--fps", type=int, default=30, metavar="N", help="frames per second")
     p.add_argument("--amplify", choices=("vibration", "displacement"), default="vibration",
-                   help="amplify the vibration about the window mean (default) or the whole displacement")
+                   help="amplify the vibration about the window mean or the whole displacement")
     p.add_argument("--color-by", choices=COLOR_MODES, default="normal_force",
-                   help="element colour: normal force or stick/slip (|v_rel| < 2 eps_v)")
+                   help="element colour: normal force or stick/slip (|v_rel| < 2 eps_v); the HTML "
+                        "shows the colour legend")
     p.add_argument("--contact-sheet", metavar="FILE.png", default=None,
                    help="also write a contact-sheet PNG (top views, operating deflection shape, spectrum)")
     p.add_argument("--screenshot", action="store_true",
@@ -39,29 +40,34 @@ def register(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    """Execute `animate`; returns the exit status (2 on bad input, message on stderr)."""
-    from mtb_mbs.report.animation import AnimationInputError, contact_sheet, export_animation
-    try:
-        out = export_animation(args.results_dir, args.output, t0=args.t0, t1=args.t1, scale=args.scale,
-                               fps=args.fps, color_by=args.color_by, amplify=args.amplify)
-        print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB)")
-        if args.contact_sheet:
-            cs = contact_sheet(args.results_dir, args.contact_sheet, t0=args.t0, t1=args.t1, scale=args.scale,
-                               color_by=args.color_by, screenshot=args.screenshot, amplify=args.amplify)
-            print(f"wrote {cs}")
-    except AnimationInputError as exc:
-        print(f"mtb-mbs animate: error: {exc}", file=sys.stderr)
-        return 2
+    """Execute `animate`; errors propagate to mtb_mbs.cli.app (one line, exit code 2 or 4)."""
+    from pathlib import Path
+
+    from mtb_mbs.output import MANIFEST, check_output_file
+    from mtb_mbs.report.animation import contact_sheet, export_animation
+
+    # pre-flight of the outputs that are not inside a committed result set (those go through its lock)
+    for f in (args.output, args.contact_sheet):
+        if f is not None and not (Path(f).parent / MANIFEST).is_file():
+            check_output_file(f, what="output file")
+    out = export_animation(args.results_dir, args.output, t0=args.t0, t1=args.t1, scale=args.scale,
+                           fps=args.fps, color_by=args.color_by, amplify=args.amplify)
+    print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB)")
+    if args.contact_sheet:
+        cs = contact_sheet(args.results_dir, args.contact_sheet, t0=args.t0, t1=args.t1, scale=args.scale,
+                           color_by=args.color_by, screenshot=args.screenshot, amplify=args.amplify)
+        print(f"wrote {cs}")
     return 0
 
 
 def main(argv=None) -> int:
     """Stand-alone entry point (python -m mtb_mbs.cli.animate RESULTS_DIR ...)."""
-    parser = argparse.ArgumentParser(prog="mtb-mbs")
+    from mtb_mbs.cli.app import Parser, run_command
+
+    parser = Parser(prog="mtb-mbs")
     sub = parser.add_subparsers(dest="command", required=True)
     register(sub)
-    args = parser.parse_args(["animate", *(sys.argv[1:] if argv is None else argv)])
-    return args.func(args)
+    return run_command(parser.parse_args(["animate", *(sys.argv[1:] if argv is None else argv)]))
 
 
 if __name__ == "__main__":

@@ -9,9 +9,11 @@ from mtb_mbs.cli.params import _load
 
 def register(subparsers) -> argparse.ArgumentParser:
     """Add the `modes` subcommand to an argparse subparsers object."""
+    from mtb_mbs.cli.common import add_scenario_option
+
     m = subparsers.add_parser("modes", help="in-plane frame modes with the magnets attracted")
-    m.add_argument("--scenario", metavar="FILE")
-    m.add_argument("--json", action="store_true")
+    add_scenario_option(m)
+    m.add_argument("--json", action="store_true", help="print the modes as JSON")
     m.set_defaults(func=cmd_modes)
     return m
 

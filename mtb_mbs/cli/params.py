@@ -9,9 +9,11 @@ import numpy as np
 
 def register(subparsers) -> argparse.ArgumentParser:
     """Add the `params` subcommand to an argparse subparsers object."""
+    from mtb_mbs.cli.common import add_scenario_option
+
     p = subparsers.add_parser("params", help="print the resolved parameter set and derived quantities")
-    p.add_argument("--scenario", metavar="FILE", help="scenario TOML whose [params] override the reference set")
-    p.add_argument("--json", action="store_true")
+    add_scenario_option(p)
+    p.add_argument("--json", action="store_true", help="print parameters and derived quantities as JSON")
     p.set_defaults(func=cmd_params)
     return p
 
@@ -25,9 +27,9 @@ def _json_default(o):
 
 
 def _load(args):
-    from mtb_mbs.model.params import load_params
+    from mtb_mbs.cli.common import scenario_params
 
-    return load_params(args.scenario, section="params") if args.scenario else load_params()
+    return scenario_params(args.scenario)
 
 
 def cmd_params(args) -> int:

@@ -1,4 +1,10 @@
-"""`mtb-mbs run [SCENARIO] [-o DIR] [--no-animation]`: simulate a scenario, write the results directory."""
+"""`mtb-mbs run [NAME|FILE] [-o DIR] [--force]`: simulate a scenario, write the results directory.
+
+The results directory is one run or nothing (:class:`mtb_mbs.output.ResultSet`):
+checked before the simulation starts, written into a temporary sibling,
+moved into place with its MANIFEST.json when complete; an existing one is
+replaced as a whole only with ``--force``.
+"""
 from __future__ import annotations
 
 import argparse
@@ -6,52 +12,97 @@ import importlib.util
 import sys
 from pathlib import Path
 
+from mtb_mbs.cli.common import add_force_option, load_scenario_checked, note
+
+OUTPUT_BUDGET_GB = 2.0
+
 
 def register(subparsers) -> argparse.ArgumentParser:
     """Add the `run` subcommand to an argparse subparsers object."""
     p = subparsers.add_parser(
         "run", help="simulate a scenario with the Exudyn frame model",
-        description="Simulate a scenario (name in scenarios/ or a TOML path; default reference_braking) "
-                    "and write timeseries.npz/.csv, params.json, summary.json and PNG plots.")
-    p.add_argument("scenario", nargs="?", default=None, help="scenario name or path (default: reference_braking)")
-    p.add_argument("-o", "--output", default=None, help="results directory (default: results/<scenario>)")
-    p.add_argument("--no-animation", action="store_true", help="do not export the 3D animation")
+        description="Simulate a scenario with the Exudyn model of the brake frame and write a results "
+                    "directory: README.txt (what every file holds, units, signs), timeseries.npz "
+                    "(and .csv), params.json, summary.json, PNG plots, animation.html, MANIFEST.json.")
+    p.add_argument("scenario", nargs="?", default=None, metavar="NAME|FILE",
+                   help="scenario NAME (`mtb-mbs scenarios` lists them) or path of a scenario TOML file "
+                        "(default: reference_braking)")
+    p.add_argument("--scenario", dest="scenario_option", metavar="NAME|FILE", default=None,
+                   help="the same as the positional NAME|FILE (the form the other commands take)")
+    p.add_argument("-o", "--output", metavar="DIR", default=None,
+                   help="results directory (default: results/<scenario name>)")
+    add_force_option(p)
+    p.add_argument("--csv", action=argparse.BooleanOptionalAction, default=True,
+                   help="also write timeseries.csv (timeseries.npz flattened, one column per scalar)")
     p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--no-animation", action="store_true", help="do not export the 3D animation (HTML)")
+    p.add_argument("--max-output-gb", type=float, default=OUTPUT_BUDGET_GB, metavar="GB",
+                   help="refuse a scenario whose output rate and duration would write more than this")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=cmd_run)
     return p
 
 
-def cmd_run(args) -> int:
+def _scenario_arg(args):
     from mtb_mbs.model.params import ParameterError
-    from mtb_mbs.report.results import write_results
-    from mtb_mbs.model.scenario import load_scenario
-    from mtb_mbs.mbs.simulate import SimulationDiverged, run
 
-    try:
-        sc = load_scenario(args.scenario)
-    except ParameterError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    a, b = args.scenario, getattr(args, "scenario_option", None)
+    if a is not None and b is not None and a != b:
+        raise ParameterError(f"scenario given twice ({a!r} and --scenario {b!r}): give it once")
+    return a if a is not None else b
+
+
+def check_output_budget(sc, est_bytes: int, max_gb: float) -> None:
+    """ParameterError naming the scenario keys when the results would exceed the budget."""
+    import math
+
+    from mtb_mbs.model.params import ParameterError
+
+    if not (math.isfinite(max_gb) and max_gb > 0):
+        raise ParameterError(f"--max-output-gb {max_gb!r}: must be a finite size > 0 GB")
+    if est_bytes > max_gb * 1e9:
+        n_out = int(sc.manoeuvre.duration_s * sc.solver.output_rate_hz) + 1
+        raise ParameterError(
+            f"{sc.path}: solver.output_rate_hz = {sc.solver.output_rate_hz:g} over manoeuvre.duration_s = "
+            f"{sc.manoeuvre.duration_s:g} s gives {n_out} output rows, about {est_bytes / 1e9:.1f} GB of "
+            f"results (budget {max_gb:g} GB, --max-output-gb); lower the output rate or the duration, "
+            "or use --no-csv")
+
+
+def cmd_run(args) -> int:
+    from mtb_mbs.mbs.simulate import run
+    from mtb_mbs.model.params import params_hash
+    from mtb_mbs.output import ResultSet
+    from mtb_mbs.report.results import estimate_result_bytes, write_readme, write_results
+
+    sc = load_scenario_checked(_scenario_arg(args))
     out = Path(args.output) if args.output else Path("results") / sc.name
-    try:
+    animation = not args.no_animation and importlib.util.find_spec("mtb_mbs.report.animation") is not None
+    est = estimate_result_bytes(sc, csv=args.csv, plots=not args.no_plots, animation=animation)
+    check_output_budget(sc, est, args.max_output_gb)
+    with ResultSet(out, kind="run", force=args.force, expected_bytes=est,
+                   meta={"scenario": sc.name, "params_hash": params_hash(sc.params)}) as rs:
+        for n in rs.notes:
+            note(n)
         res = run(sc, progress=not args.quiet)
-    except SimulationDiverged as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 3
-    summary = write_results(out, res, plots=not args.no_plots)
-    if not args.no_animation and importlib.util.find_spec("mtb_mbs.report.animation") is not None:
-        try:
-            from mtb_mbs.report.animation import export_animation
+        for m in res.solver_messages:
+            note(f"Exudyn: {m}")
+        summary = write_results(rs.path, res, plots=not args.no_plots, csv=args.csv,
+                                progress=not args.quiet)
+        if animation:
+            try:
+                from mtb_mbs.report.animation import export_animation
 
-            t0, t1 = animation_window(res.rows, summary)
-            export_animation(out, out / "animation.html", t0, t1)
-        except (ImportError, ValueError) as exc:
-            print(f"note: animation not exported ({exc})", file=sys.stderr)
+                t0, t1 = animation_window(res.rows, summary)
+                export_animation(rs.path, rs.path / "animation.html", t0, t1)
+                write_readme(rs.path, summary)
+            except (ImportError, ValueError) as exc:
+                note(f"animation not exported ({exc})")
     f = summary["dominant_frequency_hz"]
     print(f"{sc.name}: {summary['duration_s']:.3g} s simulated in {res.wall_solve_s:.3g} s "
           f"(real-time factor {summary['real_time_factor']:.3g}); dominant vibration frequency "
-          f"{f:.3g} Hz (pad force {summary['brake_force_dominant_frequency_hz']:.3g} Hz); vibrations grow: {summary['vibrations_grow']}; results in {out}")
+          f"{f:.3g} Hz (pad force {summary['brake_force_dominant_frequency_hz']:.3g} Hz); vibrations grow: "
+          f"{summary['vibrations_grow']}; results in {out}")
     return 0
 
 
@@ -73,11 +124,12 @@ def animation_window(rows, summary, length_s: float = 1.0) -> tuple[float, float
 
 
 def main(argv=None) -> int:  # standalone use: python -m mtb_mbs.cli.run ...
-    ap = argparse.ArgumentParser(prog="mtb-mbs")
+    from mtb_mbs.cli.app import Parser, run_command
+
+    ap = Parser(prog="mtb-mbs")
     sub = ap.add_subparsers(dest="command", required=True)
     register(sub)
-    args = ap.parse_args(argv)
-    return args.func(args)
+    return run_command(ap.parse_args(argv))
 
 
 if __name__ == "__main__":

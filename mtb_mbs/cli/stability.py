@@ -20,26 +20,30 @@ KMH = 1.0 / 3.6
 
 
 def register(subparsers) -> None:
+    from mtb_mbs.cli.common import add_force_option, add_scenario_option
     from mtb_mbs.reduced import MODELS
     from mtb_mbs.stability.control import STRATEGIES
 
     s = subparsers.add_parser("stability", help="eigenvalues, Hopf points and energy split of a "
                               "reduced model over velocity")
-    s.add_argument("--model", choices=MODELS, default="minimal")
+    s.add_argument("--model", choices=MODELS, default="minimal",
+                   help="reduced model: minimal, frame (brake frame model) or corner")
     s.add_argument("--friction", metavar="NAME", help="friction characteristic (e.g. dry, high, "
                    "steep1, steep2, rational-dry)")
     s.add_argument("--control", choices=STRATEGIES, default="none",
                    help="supply-voltage state feedback (quarter models only)")
     s.add_argument("--gain", type=float, metavar="K", help="anti-phase gain k = φ̂/α̂ in Wb/rad "
                    "(>= 0; default: 1.05 × the minimal stabilizing gain)")
-    s.add_argument("--scenario", metavar="FILE", help="scenario TOML whose [params] override the reference set")
+    add_scenario_option(s)
     s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="parameter override, e.g. damping.modal_damping_ratio=0.002 (repeatable)")
     s.add_argument("--no-lateral-friction", action="store_true", help="frame/corner: x friction only")
     s.add_argument("--no-structural-damping", action="store_true", help="no structural damping")
-    s.add_argument("--v-max-kmh", type=float, default=150.0)
-    s.add_argument("--v-min-kmh", type=float, default=0.5)
-    s.add_argument("--n", type=int, default=150, help="number of velocities")
+    s.add_argument("--v-max-kmh", type=float, default=150.0, metavar="KMH",
+                   help="highest velocity of the sweep in km/h")
+    s.add_argument("--v-min-kmh", type=float, default=0.5, metavar="KMH",
+                   help="lowest velocity of the sweep in km/h")
+    s.add_argument("--n", type=int, default=150, help="number of velocities (geometric grid, 2..5000)")
     s.add_argument("--cycle-at", type=float, action="append", default=[], metavar="KMH",
                    help="also compute the stable limit cycle at this velocity (shooting + Floquet "
                         "multipliers; repeatable): amplitude, period, mean attraction, stick share")
@@ -54,8 +58,10 @@ def register(subparsers) -> None:
     s.add_argument("--max-wall-s", type=float, default=300.0, metavar="S",
                    help="budget of each continuation in seconds (> 0): when exhausted it stops and "
                         "reports the partial branch (default 300)")
-    s.add_argument("--json", action="store_true")
-    s.add_argument("-o", "--output", metavar="DIR", help="write stability.json and PNG plots here")
+    s.add_argument("--json", action="store_true", help="print the results as JSON instead of the table")
+    s.add_argument("-o", "--output", metavar="DIR", help="write stability.json and PNG plots into this "
+                   "results directory (one run or nothing, see `mtb-mbs run --help`)")
+    add_force_option(s)
     s.set_defaults(func=cmd_stability)
 
 
@@ -180,14 +186,43 @@ def plot(result: dict, out_dir: Path) -> list[Path]:
     return [p1, p2]
 
 
-def cmd_stability(args) -> int:
-    from mtb_mbs.model.params import load_params
+def check_sweep(args) -> None:
+    """Velocity options: finite, in range, v_min < v_max (ParameterError naming the option)."""
+    from mtb_mbs.cli.common import check_count, check_velocity
+    from mtb_mbs.model.params import ParameterError
 
+    check_velocity("--v-max-kmh", args.v_max_kmh)
+    check_velocity("--v-min-kmh", args.v_min_kmh)
+    if not args.v_min_kmh < args.v_max_kmh:
+        raise ParameterError(f"--v-min-kmh {args.v_min_kmh:g}: must be < --v-max-kmh {args.v_max_kmh:g}")
+    check_count("--n", args.n, 2, 5000)
+    for v in args.cycle_at:
+        check_velocity("--cycle-at", v)
+
+
+def cmd_stability(args) -> int:
+    from mtb_mbs.cli.common import scenario_params
+    from mtb_mbs.model.params import params_from_dict
+
+    check_sweep(args)
     overrides = parse_overrides(args.set)
     if args.friction:
         overrides["friction.characteristic"] = args.friction
-    p = load_params(args.scenario, overrides=overrides or None,
-                    section="params" if args.scenario else None)
+    p = scenario_params(args.scenario)
+    if overrides:
+        p = params_from_dict(overrides, source="--set/--friction", base=p)
+    if args.output:
+        from mtb_mbs.output import ResultSet
+        with ResultSet(args.output, kind="stability", force=args.force, expected_bytes=2_000_000,
+                       what="stability results") as rs:
+            code = _stability(args, p, rs.path)
+        if not args.json:
+            print(f"# wrote stability.json and plots in {args.output}")
+        return code
+    return _stability(args, p, None)
+
+
+def _stability(args, p, out_dir) -> int:
     opts = {}
     if args.no_structural_damping:
         opts["structural_damping"] = False
@@ -207,16 +242,15 @@ def cmd_stability(args) -> int:
                                            args.control, cycle_method=args.cycle_method,
                                            ntst=args.ntst, max_wall_s=args.max_wall_s,
                                            branches=branches)
-    if args.output:
-        d = Path(args.output)
-        d.mkdir(parents=True, exist_ok=True)
-        (d / "stability.json").write_text(json.dumps(res, indent=1))
-        res["plots"] = [str(x) for x in plot(res, d)]
+    if out_dir is not None:
+        from mtb_mbs.output import atomic_write_text
+        atomic_write_text(out_dir / "stability.json", json.dumps(res, indent=1))
+        res["plots"] = [Path(x).name for x in plot(res, out_dir)]
         if branches:
             label = ", ".join([f"friction {p.friction.characteristic}"]
                               + (([f"scenario {Path(args.scenario).name}"]) if args.scenario else [])
                               + list(args.set))
-            res["plots"].append(str(plot_continuation(branches, d, args.model, label)))
+            res["plots"].append(Path(plot_continuation(branches, out_dir, args.model, label)).name)
     if args.json:
         print(json.dumps(res, indent=1))
         return 0
@@ -253,8 +287,6 @@ def cmd_stability(args) -> int:
               + ("; ".join(f"{q['label']} {q['v_kmh']:.3f} km/h"
                            + (f" {q['freq_hz']:.2f} Hz" if q['freq_hz'] else "") for q in pts)
                  or "none"))
-    if args.output:
-        print("# wrote " + ", ".join(res["plots"]))
     return 0
 
 

@@ -11,14 +11,17 @@ import json
 import sys
 from pathlib import Path
 
+from mtb_mbs.output import Interrupted
 from mtb_mbs.studies.engine import local_cores
 
 
 def register(subparsers) -> None:
     s = subparsers.add_parser("study", help="design-variant study: stability of parameter variants "
                               "over velocity (beam stiffness, segmentation, friction, eddy currents)")
-    s.add_argument("study_file", metavar="STUDY.toml", help="study file (e.g. studies/beam_stiffness.toml)")
-    s.add_argument("-o", "--output", metavar="DIR", help="results directory (default: out/study_<name>)")
+    s.add_argument("study_file", metavar="NAME|FILE", help="study NAME (`mtb-mbs scenarios` lists them, e.g. "
+                   "beam_stiffness) or path of a study TOML file")
+    s.add_argument("-o", "--output", metavar="DIR", help="results directory (default: out/study_<name>); "
+                   "a rerun into it resumes: finished variants are loaded, not recomputed")
     s.add_argument("--json", action="store_true", help="print summary.json instead of the table")
     s.add_argument("--force", action="store_true", help="recompute every variant (ignore finished files)")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -124,16 +127,22 @@ def cmd_study(args) -> int:
                              "started with `dask worker`)")
     jobs = local_cores() if args.jobs is None else args.jobs
 
-    st = load_study(args.study_file)   # validates every variant before anything runs
-    for note in st.notes:
-        print(f"mtb-mbs study: note: {note}", file=sys.stderr)
+    from mtb_mbs.cli.common import note
+    from mtb_mbs.model.resources import resolve
+    from mtb_mbs.output import DirectoryLock, check_output_dir
+
+    st = load_study(resolve(args.study_file, "study"))   # validates every variant before anything runs
+    for n in st.notes:
+        note(n)
     out = Path(args.output) if args.output else Path("out") / f"study_{st.name}"
+    check_output_dir(out, 1_000_000 + 200_000 * len(st.variants), what="study results")
     try:
-        res = run_study(st, out, progress=not (args.no_progress or args.json), force=args.force,
-                        jobs=jobs, scheduler=args.scheduler, plots=not args.no_plots)
+        with DirectoryLock(out, "study results"):   # two studies into one directory cannot mix
+            res = run_study(st, out, progress=not (args.no_progress or args.json), force=args.force,
+                            jobs=jobs, scheduler=args.scheduler, plots=not args.no_plots)
     except StudyInterrupted as exc:
-        print(f"mtb-mbs: interrupted: {exc} (results in {out})", file=sys.stderr)
-        return 130
+        raise Interrupted(f"{exc} (finished variants kept in {out / 'variants'}; the summary was not "
+                          "written; rerun the same command to resume)") from None
     if args.json:
         print((out / "summary.json").read_text())
     elif st.sample is not None:

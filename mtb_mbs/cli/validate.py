@@ -19,7 +19,10 @@ def register(subparsers) -> None:
                    help="fewer velocities and variants, DOPRI5 only, no limit-cycle runs (about 30 s)")
     s.add_argument("--no-cycle", action="store_true", help="skip the post-critical amplitude runs")
     s.add_argument("--json", action="store_true", help="print the results as JSON")
-    s.add_argument("-o", "--output", metavar="DIR", help="write report.md, validation.json and PNG plots here")
+    s.add_argument("-o", "--output", metavar="DIR", help="write report.md, validation.json and PNG plots "
+                   "into this results directory (checked before the validation starts; one run or nothing)")
+    s.add_argument("--force", action="store_true", help="replace an existing validation report directory "
+                   "as a whole")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_validate)
 
@@ -28,11 +31,19 @@ def cmd_validate(args) -> int:
     from mtb_mbs.validation import format_chain, format_table, run_validation, write_report
     from mtb_mbs.validation.report import _json
 
-    rep = run_validation(quick=args.quick, progress=not args.no_progress,
-                         cycle=False if args.no_cycle else None)
+    def validate():
+        return run_validation(quick=args.quick, progress=not args.no_progress,
+                              cycle=False if args.no_cycle else None)
+
     if args.output:
-        path = write_report(rep, args.output)
-        print(f"report: {path}", file=sys.stderr)
+        from mtb_mbs.output import ResultSet
+        with ResultSet(args.output, kind="validation", force=args.force, expected_bytes=20_000_000,
+                       what="validation report") as rs:
+            rep = validate()
+            write_report(rep, rs.path)
+        print(f"report: {args.output}/report.md", file=sys.stderr)
+    else:
+        rep = validate()
     if args.json:
         print(json.dumps(rep.as_dict(), indent=2, default=_json))
     else:

@@ -9,6 +9,8 @@ the output interval) and every output row is evaluated once more with
 """
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import time
 from dataclasses import dataclass, field
@@ -18,6 +20,7 @@ import exudyn as exu
 from scipy.interpolate import CubicHermiteSpline
 
 from mtb_mbs.model import core as mc
+from mtb_mbs.output.interrupts import interrupt_requested, interrupts_deferred
 from mtb_mbs.mbs.assembly import Drive, MbsModel, build_model
 from mtb_mbs.model.scenario import COMPILED, EXPLICIT, Scenario, load_scenario
 
@@ -27,7 +30,9 @@ COORD_NAMES = ("x", "y", "psi")
 
 
 class SimulationDiverged(RuntimeError):
-    """The time integration diverged (NaN/inf, blow-up or step-size collapse)."""
+    """The time integration diverged (NaN/inf, blow-up or step-size collapse); CLI exit code 3."""
+
+    exit_code = 3
 
     def __init__(self, t: float, state_name: str, value: float, reason: str):
         self.t, self.state_name, self.value, self.reason = t, state_name, value, reason
@@ -83,6 +88,7 @@ class SimulationResult:
     n_eval: int
     rows: dict = field(default_factory=dict)   # timeseries (architecture.md keys)
     t_steps: np.ndarray = field(default_factory=lambda: np.zeros(0))   # accepted solver steps (s)
+    solver_messages: list = field(default_factory=list)   # what the solver printed, one line each
 
     @property
     def real_time_factor(self) -> float:
@@ -164,9 +170,14 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
                    bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]")
     breaks = _breaks(sc, drive, T) if model._contiguous else [0.0, T]   # beams: one segment (full state not re-set)
     model.n_eval = 0
+    solver_out = io.StringIO()
     try:
         integrate = _integrate_rodas if compiled else _integrate_exudyn
-        segments, wall_solve = integrate(sc, model, breaks, lim, names, bar)
+        # Ctrl-C / SIGTERM stop the solver cleanly (interrupts_deferred: a KeyboardInterrupt inside
+        # an Exudyn user function would read as a solver failure); Exudyn prints warnings and
+        # failure banners through sys.stdout: kept out of the command's output (solver_messages)
+        with interrupts_deferred(), contextlib.redirect_stdout(solver_out):
+            segments, wall_solve = integrate(sc, model, breaks, lim, names, bar)
         if bar is not None:
             bar.update(max(0.0, T - bar.n))
     finally:
@@ -186,6 +197,7 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
     res = SimulationResult(scenario=sc, model=model, t=t_out, q=X[:, :12], qd=X[:, 12:24], phi=X[:, 24:],
                            wall_solve_s=wall_solve, wall_total_s=0.0, n_steps=n_steps, n_eval=model.n_eval,
                            t_steps=np.concatenate([sg[0] for sg in segments]) if segments else np.zeros(0))
+    res.solver_messages = solver_messages(solver_out.getvalue())
     if postprocess:
         res.rows = timeseries(model, res.t, res.q, res.qd, res.phi)
     res.wall_total_s = time.perf_counter() - wall0
@@ -208,6 +220,8 @@ def _integrate_exudyn(sc: Scenario, model: MbsModel, breaks, lim, names, bar):
     h_min = sc.solver.min_step_s
 
     def post_step(mbs, t):
+        if interrupt_requested():        # Ctrl-C / SIGTERM: stop the solver cleanly
+            return False
         sd = mbs.systemData
         q = np.asarray(sd.GetODE2Coordinates(configuration=_CUR))[model.idx2]
         qd = np.asarray(sd.GetODE2Coordinates_t(configuration=_CUR))[model.idx2]
@@ -306,6 +320,8 @@ def _integrate_rodas(sc: Scenario, model: MbsModel, breaks, lim, names, bar):
         ts, xs, fs = [np.array([a])], [x[None, :].copy()], [f[None, :].copy()]
         t = a
         while t < b:
+            if interrupt_requested():    # Ctrl-C / SIGTERM between chunks
+                return segments, wall_solve
             t_stop = min(b, t + 0.02 * T)
             if b - t_stop < 1e-9 * max(1.0, b):
                 t_stop = b
@@ -336,6 +352,19 @@ def _integrate_rodas(sc: Scenario, model: MbsModel, breaks, lim, names, bar):
             _progress(bar, t, T)
         segments.append((np.concatenate(ts), np.concatenate(xs), np.concatenate(fs)))
     return segments, wall_solve
+
+
+#: Exudyn's note that Python user functions allocate memory in every step: inherent to the
+#: user-function loads of this model, not actionable
+_KNOWN_NOISE = ("detected large amount",)
+
+
+def solver_messages(text: str) -> list[str]:
+    """The solver's console output of a run as one-line messages (known noise dropped)."""
+    from mtb_mbs.output.native import native_messages
+
+    kept = "\n".join(ln for ln in text.splitlines() if not any(k in ln for k in _KNOWN_NOISE))
+    return native_messages(kept)
 
 
 def timeseries(model: MbsModel, t, q, qd, phi) -> dict:

@@ -36,9 +36,9 @@ from pathlib import Path
 from typing import Any
 
 from mtb_mbs.model.params import BrakeParams, ParameterError, load_params, read_toml
+from mtb_mbs.model.resources import SCENARIO_DIR, resolve
 
 KMH = 1.0 / 3.6
-SCENARIO_DIR = Path(__file__).resolve().parent.parent.parent / "scenarios"
 DEFAULT_SCENARIO = "reference_braking"
 METHODS = ("DOPRI5", "RK44", "RK67", "ODE23", "ExplicitEuler", "ExplicitMidpoint", "RK33",
            "GeneralizedAlpha", "TrapezoidalIndex2", "RODAS4")
@@ -94,6 +94,7 @@ class Scenario:
     manoeuvre: Manoeuvre
     solver: SolverOptions
     model: ModelChoice = field(default_factory=ModelChoice)
+    notes: tuple = ()                   # explicit warnings about the input (printed by the CLI)
 
 
 # (type, lo, hi, lo_inclusive, hi_inclusive) or a tuple of allowed strings
@@ -154,17 +155,9 @@ def _check_table(path: str, section: str, table, cls):
 
 
 def resolve_path(scenario: str | Path | None) -> Path:
-    """A scenario name (file in scenarios/) or a path; None: the reference braking."""
-    if scenario is None:
-        scenario = DEFAULT_SCENARIO
-    p = Path(scenario)
-    if p.is_file():
-        return p
-    for cand in (SCENARIO_DIR / f"{scenario}.toml", SCENARIO_DIR / str(scenario)):
-        if cand.is_file():
-            return cand
-    names = sorted(f.stem for f in SCENARIO_DIR.glob("*.toml"))
-    raise ParameterError(f"{scenario}: no such scenario file or name; known names: {', '.join(names)}")
+    """A scenario NAME (shipped in scenarios/), NAME.toml or a file path; None: the reference
+    braking (``mtb_mbs.model.resources.resolve``)."""
+    return resolve(DEFAULT_SCENARIO if scenario is None else scenario, "scenario")
 
 
 def load_scenario(scenario: str | Path | None = None) -> Scenario:
@@ -199,8 +192,40 @@ def load_scenario(scenario: str | Path | None = None) -> Scenario:
     if mod.frame == "beams" and sol.method in EXPLICIT:
         raise ParameterError(f"{ps}: model.frame = 'beams' needs an implicit solver.method "
                              f"(GeneralizedAlpha, TrapezoidalIndex2), got '{sol.method}'")
+    notes = _check_manoeuvre(ps, man, set(table.get("manoeuvre", {})))
     return Scenario(name=name, path=ps, description=desc, params=params, params_overrides=overrides,
-                    manoeuvre=man, solver=sol, model=mod)
+                    manoeuvre=man, solver=sol, model=mod, notes=tuple(notes))
+
+
+def _check_manoeuvre(ps: str, man: Manoeuvre, given: set) -> list[str]:
+    """Manoeuvre keys without effect are errors; events after the end of the run (e.g. a
+    scenario shortened for a test) and a standstill start are warnings (returned)."""
+    where = f"{ps}: manoeuvre"
+    if man.deceleration_m_s2 == 0 and "final_velocity_kmh" in given \
+            and man.final_velocity_kmh != man.initial_velocity_kmh:
+        raise ParameterError(f"{where}.final_velocity_kmh = {man.final_velocity_kmh:g} has no effect with "
+                             "deceleration_m_s2 = 0 (constant velocity): set a deceleration > 0 to brake, "
+                             "or remove final_velocity_kmh")
+    if man.deceleration_m_s2 > 0 and man.final_velocity_kmh == man.initial_velocity_kmh:
+        raise ParameterError(f"{where}.deceleration_m_s2 = {man.deceleration_m_s2:g} has no effect: "
+                             f"final_velocity_kmh = initial_velocity_kmh = {man.initial_velocity_kmh:g} "
+                             "(set deceleration_m_s2 = 0 for a constant velocity)")
+    if man.voltage_step_s is not None and man.current_shutdown_s is not None \
+            and man.current_shutdown_s <= man.voltage_step_s:
+        raise ParameterError(f"{where}.current_shutdown_s = {man.current_shutdown_s:g}: must be after "
+                             f"voltage_step_s = {man.voltage_step_s:g}")
+    notes = []
+    for key, what in (("current_shutdown_s", "the current is never switched off"),
+                      ("voltage_step_s", "the supply is never switched on")):
+        t = getattr(man, key)
+        if t is not None and t >= man.duration_s:
+            notes.append(f"{where}.{key} = {t:g} is not before the end of the run (duration_s = "
+                         f"{man.duration_s:g}): {what}")
+    if man.initial_velocity_kmh == 0:
+        notes.append(f"{where}.initial_velocity_kmh = 0: the brake starts at standstill; the rail does not "
+                     "slide, there is no friction-induced vibration to analyse (oscillation measures "
+                     "need v_v >= 1 km/h)")
+    return notes
 
 
 def scenario_to_dict(sc: Scenario) -> dict:

@@ -4,15 +4,17 @@
 * :mod:`~mtb_mbs.output.result_set`: a results directory is one run or nothing —
   pre-flight, lock, stale cleanup, temporary sibling swapped into place with a
   manifest written last (:class:`ResultSet`, :func:`verify`, :func:`add_files`);
-  :class:`OutputError` (exit code 4) and :class:`OutputBusy` (exit code 5);
+  :class:`OutputError` (exit code 4), :class:`OutputBusy` (exit code 5) and
+  :class:`Interrupted` (a ``KeyboardInterrupt`` saying what became of the results);
 * :mod:`~mtb_mbs.output.native`: native-library output on standard output
   (LAPACK, Exudyn) caught and turned into messages.
 """
 from mtb_mbs.output.atomic import atomic_write_bytes, atomic_write_text
 from mtb_mbs.output.native import native_messages, native_stdout_captured
-from mtb_mbs.output.result_set import (MANIFEST, DirectoryLock, OutputBusy, OutputError, ResultSet,
-                                       add_files, check_output_file, free_bytes, read_manifest, verify)
+from mtb_mbs.output.result_set import (MANIFEST, DirectoryLock, Interrupted, OutputBusy, OutputError, ResultSet,
+                                       add_files, check_output_dir, check_output_file, free_bytes, read_manifest, verify,
+                                       write_output_file)
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "native_messages", "native_stdout_captured",
-           "MANIFEST", "DirectoryLock", "OutputBusy", "OutputError", "ResultSet", "add_files",
-           "check_output_file", "free_bytes", "read_manifest", "verify"]
+           "MANIFEST", "DirectoryLock", "Interrupted", "OutputBusy", "OutputError", "ResultSet", "add_files",
+           "check_output_dir", "check_output_file", "free_bytes", "read_manifest", "verify", "write_output_file"]

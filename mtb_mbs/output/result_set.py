@@ -74,6 +74,10 @@ class OutputBusy(OutputError):
     exit_code = 5
 
 
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C or SIGTERM, with what became of the results (CLI: "interrupted: ...", exit 130)."""
+
+
 def _reason(exc: OSError) -> str:
     return exc.strerror or str(exc)
 
@@ -135,6 +139,24 @@ def check_output_file(path: str | Path, expected_bytes: int = 0, *, what: str = 
         probe.unlink()
     except OSError as exc:
         raise OutputError(f"{what} '{path}': cannot write in '{parent}' ({_reason(exc)})") from None
+    _check_room(path, expected_bytes, what)
+    return path
+
+
+def check_output_dir(path: str | Path, expected_bytes: int = 0, *, what: str = "results directory") -> Path:
+    """Pre-flight of a directory that is updated in place (e.g. a study's resumable files):
+    not a file, it or its parent can be created, writable, room for ``expected_bytes``."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise OutputError(f"{what} '{path}': is a file, not a directory")
+    _make_parent(path, what)
+    where = path if path.is_dir() else path.parent
+    try:
+        probe = where / f".{path.name}.probe-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise OutputError(f"{what} '{path}': cannot write in '{where}' ({_reason(exc)})") from None
     _check_room(path, expected_bytes, what)
     return path
 
@@ -290,6 +312,21 @@ def add_files(target: str | Path, files: dict[str, bytes], *, what: str = "resul
         except OSError as exc:
             raise OutputError(f"{what} '{target}': writing {', '.join(files)} failed ({_reason(exc)})") from None
     return d
+
+
+def write_output_file(path: str | Path, data: bytes, *, what: str = "output file") -> Path:
+    """One output file written atomically after its pre-flight; inside a committed result set
+    (a MANIFEST.json beside it) through :func:`add_files`, so that the manifest stays true."""
+    path = Path(path)
+    if (path.parent / MANIFEST).is_file():
+        add_files(path.parent, {path.name: data}, what="results directory")
+        return path
+    check_output_file(path, len(data), what=what)
+    try:
+        atomic_write_bytes(path, data)
+    except OSError as exc:
+        raise OutputError(f"{what} '{path}': writing failed ({_reason(exc)}); nothing was written") from None
+    return path
 
 
 # ------------------------------------------------------------------ directory swap
@@ -454,6 +491,8 @@ class ResultSet:
                 pass            # keep the partial work for the rerun
             else:
                 self._discard()
+            if issubclass(et, KeyboardInterrupt) and not isinstance(ev, Interrupted):
+                raise Interrupted(self._state_message()) from None
             if issubclass(et, OSError) and not isinstance(ev, OutputError) and self._is_write_fault(ev):
                 raise OutputError(self._fault_message(ev)) from None
             return False
@@ -466,11 +505,15 @@ class ResultSet:
         fn = getattr(exc, "filename", None)
         return bool(fn) and self.path is not None and str(fn).startswith(str(self.path))
 
-    def _fault_message(self, exc: OSError) -> str:
+    def _state_message(self) -> str:
         keep = (f"finished parts are kept in '{self.partial_path}' for a rerun" if self.resume
                 else "nothing was written")
-        old = "the previous result set is unchanged" if self.target.exists() else f"'{self.target}' was not created"
-        return f"{self.what} '{self.target}': writing failed ({_reason(exc)}); {keep}, {old}"
+        old = ("the previous result set is unchanged" if self.target.exists()
+               else f"'{self.target}' was not created")
+        return f"{keep}, {old}"
+
+    def _fault_message(self, exc: OSError) -> str:
+        return f"{self.what} '{self.target}': writing failed ({_reason(exc)}); {self._state_message()}"
 
     def _discard(self) -> None:
         if self.path is not None and self.path.exists():

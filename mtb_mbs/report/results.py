@@ -12,6 +12,7 @@ import numpy as np
 
 from mtb_mbs.model.params import params_hash, params_to_dict
 from mtb_mbs.output.atomic import atomic_write_bytes, atomic_write_text  # noqa: F401  (re-exported)
+from mtb_mbs.report.signals import dominant_frequency, envelope, moving_max, moving_mean  # noqa: F401
 
 NPZ_KEYS = ("t", "v_v", "q", "qd", "phi", "i_branch", "F_N", "F_R", "v_rel", "gap", "F_pad", "F_brake",
             "P_mech", "E_mech")
@@ -85,57 +86,6 @@ def write_csv(path, rows: dict) -> Path:
 
 
 # ---------------------------------------------------------------- summary
-def moving_mean(x, n: int):
-    """Centred moving average over n samples (edges: shrinking window)."""
-    x = np.asarray(x, float)
-    n = max(1, int(n))
-    c = np.concatenate([[0.0], np.cumsum(x)])
-    i = np.arange(len(x))
-    lo = np.clip(i - n // 2, 0, len(x))
-    hi = np.clip(i + n - n // 2, 0, len(x))
-    return (c[hi] - c[lo]) / np.maximum(hi - lo, 1)
-
-
-def moving_max(x, n: int):
-    from scipy.ndimage import maximum_filter1d
-
-    return maximum_filter1d(np.asarray(x, float), size=max(1, int(n)), mode="nearest")
-
-
-def envelope(t, x, window_s: float = 0.2):
-    """(mean, amplitude envelope) of a signal: the slowly varying mean as a cubic Savitzky–Golay
-    smoothing over `window_s` (follows quasi-static trends with curvature), the envelope as the
-    moving max of |x − mean| over the same window."""
-    from scipy.signal import savgol_filter
-
-    t = np.asarray(t)
-    x = np.asarray(x, float)
-    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
-    n = max(1, int(round(window_s / dt)))
-    if n >= 5 and len(x) > n:
-        m = savgol_filter(x, n | 1, 3, mode="interp")
-    else:
-        m = moving_mean(x, n)
-    return m, moving_max(np.abs(x - m), n)
-
-
-def dominant_frequency(t, x, f_lo: float = 2.0, f_hi: float = 200.0) -> float:
-    """Frequency (Hz) of the largest spectral peak of the detrended signal in [f_lo, f_hi]."""
-    t = np.asarray(t, float)
-    if len(t) < 16:
-        return float("nan")
-    dt = float(np.median(np.diff(t)))
-    x = np.asarray(x, float)
-    m, _ = envelope(t, x, 0.2)
-    y = (x - m) * np.hanning(len(x))
-    Y = np.abs(np.fft.rfft(y))
-    f = np.fft.rfftfreq(len(y), dt)
-    sel = (f >= f_lo) & (f <= min(f_hi, 0.5 / dt))
-    if not sel.any() or Y[sel].max() <= 0:
-        return float("nan")
-    return float(f[sel][np.argmax(Y[sel])])
-
-
 def summarize(res, rows: dict) -> dict:
     """summary.json content (scenario, hash, timing, oscillation measures, energy)."""
     from mtb_mbs.model.scenario import scenario_to_dict
@@ -250,110 +200,61 @@ def summarize(res, rows: dict) -> dict:
     return s
 
 
-# ---------------------------------------------------------------- plots
-def write_plots(outdir: Path, rows: dict, summary: dict) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    out = []
-    t = rows["t"]
-
-    def save(fig, name):
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=110)
-        plt.close(fig)
-        out.append(atomic_write_bytes(outdir / name, buf.getvalue()))
-
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    ax.plot(t, rows["v_v"] * 3.6, "k")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("v_v [km/h]")
-    ax.grid(True)
-    fig.tight_layout()
-    save(fig, "velocity.png")
-
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    cols = ("darkgreen", "limegreen")
-    for j, lab in enumerate(("left", "right")):
-        F = rows["F_pad"][:, j]
-        m, e = envelope(t, F, 0.2)
-        a1.plot(t, F / 1e3, color=cols[j], lw=0.6, label=f"F_Bx {lab}")
-        a2.plot(t, (F - m) / 1e3, color=cols[j], lw=0.5)
-        a2.plot(t, e / 1e3, "--", color=cols[j], lw=1.0)
-        a2.plot(t, -e / 1e3, "--", color=cols[j], lw=1.0)
-    a1b = a1.twinx()
-    a1b.plot(t, rows["i_branch"].sum(axis=1), "r", lw=0.5, alpha=0.6, label="i_el")
-    a1b.set_ylabel("i_el [A]", color="r")
-    a1.plot(t, rows["v_v"] * 3.6 * (np.max(np.abs(rows["F_pad"])) / 1e3 / max(rows["v_v"].max() * 3.6, 1e-9)),
-            "k", lw=0.8, label="v_v (scaled)")
-    a1.set_ylabel("F_Bx [kN]")
-    a1.legend(loc="upper left", fontsize=8)
-    a2.set_ylabel("F_Bx − mean [kN]")
-    a2.set_xlabel("t [s]")
-    a1.grid(True)
-    a2.grid(True)
-    fig.tight_layout()
-    save(fig, "brake_forces.png")
-
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
-    a1.plot(t, rows["i_branch"][:, 0], label="i_14")
-    a1.plot(t, rows["i_branch"][:, 1], "--", label="i_23")
-    a1.set_ylabel("i [A]")
-    a1.legend()
-    for k in range(4):
-        a2.plot(t, rows["phi"][:, k] * 1e3, label=f"φ_{k + 1}")
-    a2.set_ylabel("φ [mWb]")
-    a2.set_xlabel("t [s]")
-    a2.legend(fontsize=8)
-    a1.grid(True)
-    a2.grid(True)
-    fig.tight_layout()
-    save(fig, "currents_fluxes.png")
-
-    fig, ax = plt.subplots(figsize=(8, 4))
-    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
-    Fb = rows["F_pad"][:, 0]
-    m, _ = envelope(t, Fb, 0.2)
-    nfft = int(min(1024, max(16, 2 ** int(np.log2(max(len(t) // 8, 16))))))
-    if len(t) > nfft:
-        ax.specgram(Fb - m, NFFT=nfft, Fs=1.0 / dt, noverlap=nfft // 2, cmap="viridis")
-        ax.set_ylim(0, min(200.0, 0.5 / dt))
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("f [Hz]")
-    ax.set_title(f"left pad force F_Bx spectrogram (dominant {summary.get('brake_force_dominant_frequency_hz', float('nan')):.1f} Hz; "
-                 f"corner yaw {summary.get('dominant_frequency_hz', float('nan')):.1f} Hz)")
-    fig.tight_layout()
-    save(fig, "spectrogram.png")
-
-    FN = rows["F_N"]
-    fig, axs = plt.subplots(2, 2, figsize=(9, 6), sharex=True, sharey=True)
-    for k, ax in enumerate(axs.ravel()[[0, 1, 3, 2]]):
-        for e in range(FN.shape[2]):
-            ax.plot(t, FN[:, k, e] / 1e3, lw=0.6, label=f"e{e + 1}")
-        ax.set_title(f"corner {k + 1}")
-        ax.grid(True)
-    axs[0, 0].legend(fontsize=7)
-    axs[1, 0].set_xlabel("t [s]")
-    axs[1, 1].set_xlabel("t [s]")
-    axs[0, 0].set_ylabel("F_N [kN]")
-    axs[1, 0].set_ylabel("F_N [kN]")
-    fig.tight_layout()
-    save(fig, "normal_forces.png")
-    return out
+#: bytes per stored value: NPZ (float64, compression gains little on noisy data) and CSV ("%.9g,")
+_NPZ_BYTES, _CSV_BYTES = 8, 16
+#: PNG plots and the animation HTML of one run (measured: 0.3 MB and 1-5 MB)
+_PLOT_BYTES, _ANIMATION_BYTES = 1_000_000, 6_000_000
 
 
-def write_results(outdir: str | Path, res, *, plots: bool = True) -> dict:
-    """Write the whole results directory; returns the summary."""
+def values_per_row(n_e: int) -> int:
+    """Scalars per output row in timeseries.npz (NPZ_KEYS; n_e brake elements per magnet)."""
+    return 37 + 24 * int(n_e)
+
+
+def estimate_result_bytes(scenario, *, csv: bool = True, plots: bool = True, animation: bool = True) -> int:
+    """Upper estimate of the size of a run's results directory (for the pre-flight and the budget)."""
+    n_out = int(scenario.manoeuvre.duration_s * scenario.solver.output_rate_hz) + 1
+    per_row = values_per_row(scenario.params.elements.n_e) * (_NPZ_BYTES + (_CSV_BYTES if csv else 0))
+    return n_out * per_row + (_PLOT_BYTES if plots else 0) + (_ANIMATION_BYTES if animation else 0) + 100_000
+
+
+def write_results(outdir: str | Path, res, *, plots: bool = True, csv: bool = True,
+                  progress: bool = False) -> dict:
+    """Write the results of a run into ``outdir`` (normally the temporary directory of a
+    :class:`mtb_mbs.output.ResultSet`); returns the summary."""
+    from tqdm import tqdm
+
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     rows = res.rows
-    write_npz(outdir / "timeseries.npz", {k: rows[k] for k in NPZ_KEYS})
-    write_csv(outdir / "timeseries.csv", rows)
-    write_json(outdir / "params.json", params_to_dict(res.scenario.params))
-    summary = summarize(res, rows)
-    write_json(outdir / "summary.json", summary)
-    if plots:
-        write_plots(outdir, rows, summary)
+    steps = ["timeseries.npz"] + (["timeseries.csv"] if csv else []) + ["summary.json"] \
+        + (["plots"] if plots else [])
+    with tqdm(total=len(steps), desc="writing results", unit="file", disable=not progress, leave=False) as bar:
+        bar.set_postfix_str("timeseries.npz")
+        write_npz(outdir / "timeseries.npz", {k: rows[k] for k in NPZ_KEYS})
+        bar.update()
+        if csv:
+            bar.set_postfix_str("timeseries.csv")
+            write_csv(outdir / "timeseries.csv", rows)
+            bar.update()
+        write_json(outdir / "params.json", params_to_dict(res.scenario.params))
+        summary = summarize(res, rows)
+        write_json(outdir / "summary.json", summary)
+        bar.update()
+        if plots:
+            from mtb_mbs.report.plots import write_plots
+
+            bar.set_postfix_str("plots")
+            write_plots(outdir, rows, summary)
+            bar.update()
+    write_readme(outdir, summary)
     return summary
+
+
+def write_readme(outdir: str | Path, summary: dict) -> Path:
+    """README.txt describing the files now in ``outdir`` (mtb_mbs.report.readme)."""
+    from mtb_mbs.report.readme import readme_text
+
+    outdir = Path(outdir)
+    files = sorted(p.name for p in outdir.iterdir() if p.is_file() and not p.name.startswith("."))
+    return atomic_write_text(outdir / "README.txt", readme_text(summary, files))

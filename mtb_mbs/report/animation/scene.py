@@ -96,6 +96,12 @@ def load_results(results_dir) -> Results:
         raise AnimationInputError(f"results_dir '{path}': does not exist")
     if not path.is_dir():
         raise AnimationInputError(f"results_dir '{path}': is not a directory")
+    from mtb_mbs.output import MANIFEST, OutputError, verify
+    if (path / MANIFEST).is_file():     # a complete result set: refuse it if modified since
+        try:
+            verify(path, what="results_dir")
+        except OutputError as exc:
+            raise AnimationInputError(str(exc)) from None
     ts = path / "timeseries.npz"
     if not ts.is_file():
         raise AnimationInputError(f"results_dir '{path}': no timeseries.npz, not a results directory of `mtb-mbs run`")

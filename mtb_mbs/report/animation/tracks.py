@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import base64
 import json
-import os
 import re
 import warnings
 from pathlib import Path
@@ -178,10 +177,9 @@ def export_animation(results_dir, out_html=None, t0=None, t1=None, scale=None, f
              f"{what} x{data.scale:.3g}, colour: {data.color_by.replace('_', ' ')}")
     if data.color_by == "normal_force":
         title += f" (0–{data.color_range[1]:.4g} N)"
-    tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(_html(data, title), encoding="utf-8")
-    os.replace(tmp, out)
-    return out
+    from mtb_mbs.output import write_output_file
+
+    return write_output_file(out, _html(data, title).encode("utf-8"), what="animation")
 
 
 def read_animation_html(path) -> dict:

@@ -1,0 +1,285 @@
+"""PNG plots of a run that show the phenomenon (issue 12 item 6).
+
+* ``corner_yaw.png``: the corner yaw angles ψ₁..₄ — the coordinates of the
+  ≈ 28 Hz corner-yaw mode — over time (as computed, and about their slowly
+  varying mean) and over velocity;
+* ``brake_forces.png``: pad forces F_Bx, coil current, velocity; their
+  oscillation about the mean with its envelope;
+* ``currents_fluxes.png``, ``velocity.png``, ``normal_forces.png``;
+* ``spectrogram.png``: left pad force, with a colour bar (PSD in dB).
+
+Every vibration panel (oscillation about the slowly varying mean,
+:func:`mtb_mbs.report.signals.envelope`) is scaled to the largest oscillation
+inside the analysis window (``summary['analysis_window_s']`` less 0.1 s at each
+end, the envelope's edge zone), not to the current-shutdown transient after it;
+the window is shaded. Frequency axes never use offset notation. Every figure
+carries a footer naming the scenario and every parameter override
+(:mod:`mtb_mbs.report.labels`).
+
+Each PNG holds its own source description in a text chunk (key
+:data:`PLOT_META_KEY`): per axes the title, labels, limits, scale and whether
+offset notation is allowed, and the footer; :func:`read_plot_meta` reads it back.
+"""
+from __future__ import annotations
+
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+
+from mtb_mbs.output.atomic import atomic_write_bytes
+from mtb_mbs.report.labels import summary_label
+from mtb_mbs.report.signals import envelope
+
+PLOT_META_KEY = "mtb-mbs:plot"
+WINDOW_EDGE_S = 0.1        # envelope edge zone left out of the scaling (as summarize does)
+HEADROOM = 1.15            # vibration panel: ±HEADROOM × the largest oscillation in the window
+ENVELOPE_WINDOW_S = 0.2
+
+
+# ------------------------------------------------------------------ plot metadata
+def _offset_allowed(axis) -> bool | None:
+    fmt = axis.get_major_formatter()
+    get = getattr(fmt, "get_useOffset", None)
+    return None if get is None else bool(get())
+
+
+def axes_meta(fig) -> list[dict]:
+    """What each axes of ``fig`` shows (limits in data units)."""
+    out = []
+    for ax in fig.axes:
+        out.append({"title": ax.get_title(), "xlabel": ax.get_xlabel(), "ylabel": ax.get_ylabel(),
+                    "xlim": [float(x) for x in ax.get_xlim()], "ylim": [float(y) for y in ax.get_ylim()],
+                    "xscale": ax.get_xscale(), "yscale": ax.get_yscale(),
+                    "x_offset_allowed": _offset_allowed(ax.xaxis),
+                    "y_offset_allowed": _offset_allowed(ax.yaxis),
+                    "legend": ax.get_legend() is not None,
+                    "is_colorbar": hasattr(ax, "_colorbar")})
+    return out
+
+
+def no_offset(ax, which: str = "y") -> None:
+    """Plain tick labels (no '+2.8e1' offset notation) on a frequency axis."""
+    for axis in ((ax.xaxis,) if which == "x" else (ax.yaxis,) if which == "y" else (ax.xaxis, ax.yaxis)):
+        fmt = axis.get_major_formatter()
+        if hasattr(fmt, "set_useOffset"):
+            fmt.set_useOffset(False)
+
+
+def save_png(fig, path: Path, footer: str, extra: dict | None = None, dpi: int = 110) -> Path:
+    """Footer, tight layout, metadata text chunk, atomic write; closes nothing (caller owns fig)."""
+    fig.text(0.005, 0.004, footer, fontsize=6.5, color="0.25", ha="left", va="bottom")
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    meta = {"footer": footer, "axes": axes_meta(fig), **(extra or {})}
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, metadata={PLOT_META_KEY: json.dumps(meta)})
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def read_plot_meta(png: str | Path) -> dict:
+    """The source description stored in a PNG by :func:`save_png`."""
+    from PIL import Image
+
+    with Image.open(png) as im:
+        text = im.text.get(PLOT_META_KEY) if hasattr(im, "text") else None
+    if text is None:
+        raise ValueError(f"'{png}': no {PLOT_META_KEY} text chunk (not written by mtb-mbs)")
+    return json.loads(text)
+
+
+# ------------------------------------------------------------------ scaling to the window
+def analysis_mask(t, summary: dict) -> np.ndarray:
+    """Samples of the analysis window without its edge zones (all samples if it is too short)."""
+    t = np.asarray(t, float)
+    w0, w1 = summary.get("analysis_window_s", [float(t[0]), float(t[-1])])
+    if w1 - w0 > 4 * WINDOW_EDGE_S:
+        w0, w1 = w0 + WINDOW_EDGE_S, w1 - WINDOW_EDGE_S
+    m = (t >= w0) & (t <= w1)
+    return m if m.sum() >= 2 else np.ones_like(t, bool)
+
+
+def window_limit(deviations, mask) -> float:
+    """HEADROOM × the largest |deviation| inside the window (a tiny floor for a still signal)."""
+    d = np.abs(np.asarray(deviations, float))
+    d = d[mask] if d.ndim == 1 else d[mask].reshape(-1)
+    peak = float(np.nanmax(d)) if d.size else 0.0
+    return HEADROOM * peak if peak > 0 else 1e-12
+
+
+def _unit(limit_si: float, units) -> tuple[str, float]:
+    """The largest unit (name, factor) in which ``limit_si`` is at least 1 (readable tick labels)."""
+    for name, f in units:
+        if limit_si >= f:
+            return name, f
+    return units[-1]
+
+
+_ANGLE = (("rad", 1.0), ("mrad", 1e-3), ("µrad", 1e-6), ("nrad", 1e-9))
+_FORCE = (("kN", 1e3), ("N", 1.0), ("mN", 1e-3), ("µN", 1e-6))
+
+
+def _shade_window(ax, summary, t):
+    w = summary.get("analysis_window_s")
+    if w and (w[0] > t[0] + 1e-9 or w[1] < t[-1] - 1e-9):
+        ax.axvspan(w[0], w[1], color="0.93", zorder=0, lw=0)
+
+
+# ------------------------------------------------------------------ the plots
+def write_plots(outdir: str | Path, rows: dict, summary: dict) -> list[Path]:
+    """All PNG plots of a run into ``outdir``; returns their paths."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    outdir = Path(outdir)
+    footer = summary_label(summary)
+    out = []
+    t = np.asarray(rows["t"], float)
+    mask = analysis_mask(t, summary)
+    v_kmh = np.asarray(rows["v_v"], float) * 3.6
+
+    def save(fig, name, extra=None):
+        out.append(save_png(fig, outdir / name, footer, extra))
+        plt.close(fig)
+
+    # corner yaw: the coordinates of the 28 Hz mode
+    psi = np.asarray(rows["q"])[:, :, 2]
+    devs = np.empty_like(psi)
+    envs = np.empty_like(psi)
+    for k in range(4):
+        m, e = envelope(t, psi[:, k], ENVELOPE_WINDOW_S)
+        devs[:, k] = psi[:, k] - m
+        envs[:, k] = e
+    lim_si = window_limit(devs, mask)
+    uname, uf = _unit(lim_si, _ANGLE)
+    lim = lim_si / uf
+    braking = np.ptp(v_kmh) > 1e-6
+    fig, axs = plt.subplots(3 if braking else 2, 1, figsize=(9, 8.5 if braking else 6))
+    cols = ("C0", "C1", "C2", "C3")
+    for k in range(4):
+        axs[0].plot(t, psi[:, k] * 1e3, color=cols[k], lw=0.7, label=f"ψ_{k + 1}")
+        axs[1].plot(t, devs[:, k] / uf, color=cols[k], lw=0.5, label=f"ψ_{k + 1}")
+    axs[0].set_ylabel("ψ [mrad]")
+    axs[0].set_title("corner yaw angles (coordinates of the corner-yaw frame mode, "
+                     f"{summary.get('frame_mode_hz', float('nan')):.1f} Hz)")
+    axs[0].legend(loc="upper right", fontsize=7, ncol=4)
+    axs[1].set_ylabel(f"ψ − mean [{uname}]")
+    axs[1].set_ylim(-lim, lim)
+    axs[1].set_title("oscillation about the slowly varying mean (range: analysis window, shaded)",
+                     fontsize=9)
+    for a in axs[:2]:
+        a.set_xlabel("t [s]")
+        a.grid(True)
+        _shade_window(a, summary, t)
+    if braking:
+        ax = axs[2]
+        for k in range(4):
+            ax.plot(v_kmh[mask], devs[mask, k] / uf, color=cols[k], lw=0.5, label=f"ψ_{k + 1}")
+        ax.set_xlabel("v_v [km/h]")
+        ax.set_ylabel(f"ψ − mean [{uname}]")
+        ax.set_ylim(-lim, lim)
+        if v_kmh[0] > v_kmh[-1]:
+            ax.invert_xaxis()               # braking: read left to right as in time
+        ax.set_title("over velocity (analysis window)", fontsize=9)
+        ax.grid(True)
+    save(fig, "corner_yaw.png", {"vibration_axes": [1, 2] if braking else [1], "vibration_unit": [uname, uf]})
+
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    ax.plot(t, v_kmh, "k")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("v_v [km/h]")
+    ax.set_title("vehicle velocity")
+    ax.grid(True)
+    save(fig, "velocity.png")
+
+    F_pad = np.asarray(rows["F_pad"], float)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
+    cols2 = ("darkgreen", "limegreen")
+    dev_pad = np.empty_like(F_pad)
+    env_pad = np.empty_like(F_pad)
+    for j in range(2):
+        m, env_pad[:, j] = envelope(t, F_pad[:, j], ENVELOPE_WINDOW_S)
+        dev_pad[:, j] = F_pad[:, j] - m
+    flim_si = window_limit(dev_pad, mask)
+    fname, ff = _unit(flim_si, _FORCE)
+    for j, lab in enumerate(("left", "right")):
+        a1.plot(t, F_pad[:, j] / 1e3, color=cols2[j], lw=0.6, label=f"F_Bx {lab}")
+        a2.plot(t, dev_pad[:, j] / ff, color=cols2[j], lw=0.5, label=f"F_Bx {lab} − mean")
+        a2.plot(t, env_pad[:, j] / ff, "--", color=cols2[j], lw=1.0, label=f"envelope {lab}")
+        a2.plot(t, -env_pad[:, j] / ff, "--", color=cols2[j], lw=1.0)
+    a1b = a1.twinx()
+    a1b.plot(t, np.asarray(rows["i_branch"]).sum(axis=1), "r", lw=0.5, alpha=0.6, label="i_el")
+    a1b.set_ylabel("i_el = i_14 + i_23 [A]", color="r")
+    scale_v = np.max(np.abs(F_pad)) / 1e3 / max(float(np.max(v_kmh)), 1e-9)
+    a1.plot(t, v_kmh * scale_v, "k", lw=0.8, label="v_v (scaled)")
+    a1.set_ylabel("F_Bx [kN]")
+    a1.set_title("pad (brake) forces")
+    a1.legend(loc="upper left", fontsize=8)
+    a2.set_ylim(-flim_si / ff, flim_si / ff)
+    a2.set_ylabel(f"F_Bx − mean [{fname}]")
+    a2.set_xlabel("t [s]")
+    a2.set_title("oscillation about the slowly varying mean (range: analysis window, shaded)", fontsize=9)
+    a2.legend(loc="upper left", fontsize=7, ncol=2)
+    for a in (a1, a2):
+        a.grid(True)
+        _shade_window(a, summary, t)
+    save(fig, "brake_forces.png", {"vibration_axes": [1], "vibration_unit": [fname, ff]})
+
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    i_br = np.asarray(rows["i_branch"])
+    a1.plot(t, i_br[:, 0], label="i_14 (left rail)")
+    a1.plot(t, i_br[:, 1], "--", label="i_23 (right rail)")
+    a1.set_ylabel("i [A]")
+    a1.set_title("coil currents and magnet fluxes")
+    a1.legend(fontsize=8)
+    for k in range(4):
+        a2.plot(t, np.asarray(rows["phi"])[:, k] * 1e3, label=f"φ_{k + 1}")
+    a2.set_ylabel("φ [mWb]")
+    a2.set_xlabel("t [s]")
+    a2.legend(fontsize=8)
+    a1.grid(True)
+    a2.grid(True)
+    save(fig, "currents_fluxes.png")
+
+    fig, ax = plt.subplots(figsize=(8.5, 4))
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    nfft = int(min(1024, max(16, 2 ** int(np.log2(max(len(t) // 8, 16))))))
+    if len(t) > nfft:
+        Pxx, freqs, bins, im = ax.specgram(dev_pad[:, 0], NFFT=nfft, Fs=1.0 / dt, noverlap=nfft // 2,
+                                           cmap="viridis", xextent=(t[0], t[-1]))
+        # colour range of the analysis window (not the shutdown), 80 dB deep
+        tb = t[0] + bins - bins[0] + 0.5 * nfft * dt
+        w = summary.get("analysis_window_s", [t[0], t[-1]])
+        inw = (tb >= w[0]) & (tb <= w[1]) & np.any(Pxx > 0, axis=0)
+        band = freqs <= min(200.0, 0.5 / dt)
+        if inw.any():
+            top = 10 * np.log10(max(float(Pxx[np.ix_(band, inw)].max()), 1e-300))
+            im.set_clim(top - 80.0, top)
+        fig.colorbar(im, ax=ax, label="PSD of F_Bx left − mean [dB re 1 N²/Hz]", extend="both")
+        ax.set_ylim(0, min(200.0, 0.5 / dt))
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("f [Hz]")
+    no_offset(ax, "y")
+    ax.set_title(f"left pad force F_Bx spectrogram (dominant "
+                 f"{summary.get('brake_force_dominant_frequency_hz', float('nan')):.1f} Hz; corner yaw "
+                 f"{summary.get('dominant_frequency_hz', float('nan')):.1f} Hz)", fontsize=9)
+    save(fig, "spectrogram.png", {"frequency_axes": [0]})
+
+    FN = np.asarray(rows["F_N"])
+    fig, axs = plt.subplots(2, 2, figsize=(9, 6.5), sharex=True, sharey=True)
+    order = axs.ravel()[[0, 1, 3, 2]]            # plan view, front at the top: 1 2 / 4 3
+    for k, ax in enumerate(order):
+        for e in range(FN.shape[2]):
+            ax.plot(t, FN[:, k, e] / 1e3, lw=0.6, label=f"element {e + 1}")
+        ax.set_title(f"corner {k + 1} ({('front-left', 'front-right', 'rear-right', 'rear-left')[k]})",
+                     fontsize=9)
+        ax.grid(True)
+    axs[0, 0].legend(fontsize=7)
+    for a in axs[1]:
+        a.set_xlabel("t [s]")
+    for a in axs[:, 0]:
+        a.set_ylabel("F_N [kN]")
+    save(fig, "normal_forces.png")
+    return out

@@ -1,0 +1,183 @@
+"""README.txt of a results directory: what every file holds, the units of every
+CSV column, corner numbering and signs, and which summary values measure an
+oscillation — readable without the code.
+
+The tables here are the documentation of record of the results directory:
+:data:`NPZ_FIELDS` (every timeseries key), :data:`SUMMARY_FIELDS` (every key of
+summary.json; a test fails for a key that is written but not described) and
+:data:`PLOT_FILES`.
+"""
+from __future__ import annotations
+
+import textwrap
+
+#: timeseries.npz key -> (shape, unit, meaning); nt output rows, n_e elements per magnet
+NPZ_FIELDS = {
+    "t": ("(nt,)", "s", "time"),
+    "v_v": ("(nt,)", "m/s", "vehicle velocity (the rail moves at -v_v in the vehicle frame)"),
+    "q": ("(nt,4,3)", "m, m, rad", "corner magnet displacement (x, y, psi) of its reference point "
+          "from the nominal position; psi = yaw angle, counter-clockwise seen from above"),
+    "qd": ("(nt,4,3)", "m/s, m/s, rad/s", "time derivative of q"),
+    "phi": ("(nt,4)", "Wb", "total magnetic flux of each corner magnet"),
+    "i_branch": ("(nt,2)", "A", "coil current of the electric branches 14 (left rail) and 23 (right rail)"),
+    "F_N": ("(nt,4,n_e)", "N", "normal force of each brake element on the rail (attraction + preload)"),
+    "F_R": ("(nt,4,n_e,2)", "N", "friction force on each brake element (x, y); opposes v_rel, "
+            "so F_R_x < 0 while braking"),
+    "v_rel": ("(nt,4,n_e,2)", "m/s", "sliding velocity of the element's contact point relative to the "
+              "rail (x, y); v_rel_x = +v_v for a magnet at rest"),
+    "gap": ("(nt,4,n_e)", "m", "effective air gap of each element (MODEL §3)"),
+    "F_pad": ("(nt,2)", "N", "force of the transmission pads (left, right) on the frame in +x = brake "
+              "force F_Bx transmitted to the bogie; positive while braking"),
+    "F_brake": ("(nt,)", "N", "total brake force F_pad_left + F_pad_right"),
+    "P_mech": ("(nt,)", "W", "power of the contact forces (friction and magnetic lateral force) on "
+               "the moving magnets (thesis Eq. 4); > 0 feeds energy into the frame motion"),
+    "E_mech": ("(nt,)", "J", "running time integral of P_mech"),
+}
+
+_OSC = True     # an oscillation measure (about the slowly varying mean)
+_NO = False
+#: summary.json key -> (unit, meaning, is an oscillation measure)
+SUMMARY_FIELDS = {
+    "scenario": ("", "the scenario as run: name, path, description, [params] overrides, manoeuvre, "
+                 "solver, model", _NO),
+    "params_hash": ("", "hash of the resolved parameter set (params.json)", _NO),
+    "n_elements": ("", "brake elements per magnet", _NO),
+    "duration_s": ("s", "simulated time", _NO),
+    "analysis_window_s": ("s", "[start, end] of the oscillation analysis window: supply on (0.2 s after a "
+                          "voltage step), before the current shutdown, v_v >= 1 km/h", _NO),
+    "wall_solve_s": ("s", "wall-clock time of the time integration", _NO),
+    "wall_total_s": ("s", "wall-clock time of the whole run incl. set-up and post-processing", _NO),
+    "real_time_factor": ("", "simulated seconds per wall-clock second of the time integration", _NO),
+    "solver_steps": ("", "accepted solver steps", _NO),
+    "rhs_evaluations": ("", "evaluations of the force/flux user functions", _NO),
+    "frame_mode_hz": ("Hz", "second asymmetric in-plane frame mode with the magnets attracted (the "
+                      "'28 Hz' corner-yaw mode)", _NO),
+    "dominant_frequency_hz": ("Hz", "frequency of the largest spectral peak (2-200 Hz) of the corner "
+                              "yaw angle psi with the largest oscillation, from where its envelope "
+                              "exceeds half its maximum", _OSC),
+    "brake_force_dominant_frequency_hz": ("Hz", "the same for the pad force F_Bx with the larger "
+                                          "oscillation", _OSC),
+    "brake_force_mean_N": ("N", "mean of F_brake over the analysis window", _NO),
+    "brake_force_peak_to_peak_N": ("N", "max - min of F_brake over the analysis window: includes the "
+                                   "quasi-static rise of the force as the train slows; NOT a vibration "
+                                   "amplitude", _NO),
+    "pad_force_max_oscillation_amplitude_N": ("N", "largest amplitude of the oscillation of a pad force "
+                                              "about its slowly varying mean (envelope, 0.2 s window)",
+                                              _OSC),
+    "brake_force_max_oscillation_amplitude_N": ("N", "the same for the total brake force F_brake (the "
+                                                "antisymmetric modes barely show in the sum)", _OSC),
+    "max_corner_yaw_amplitude_rad": ("rad", "largest amplitude of the corner yaw oscillation about its "
+                                     "slowly varying mean, over the four corners", _OSC),
+    "corner_yaw_floor_amplitude_rad": ("rad", "level of the corner-yaw envelope before any growth "
+                                       "(what the disturbance alone gives)", _OSC),
+    "stick_share": ("", "share of (element, output row) pairs in stick, |v_rel| < 2 eps_v", _NO),
+    "vibrations_grow": ("", "true if the corner-yaw oscillation grows from its initial level "
+                        "(self-excited vibration)", _OSC),
+    "vibration_onset_velocity_kmh": ("km/h", "vehicle velocity where the growth of the corner-yaw "
+                                     "oscillation starts (none: no growth)", _OSC),
+    "vibration_peak_velocity_kmh": ("km/h", "vehicle velocity at the largest corner-yaw oscillation", _OSC),
+    "vibration_decay_velocity_kmh": ("km/h", "vehicle velocity where the oscillation starts to decay "
+                                     "again (none: it does not fall below half of its maximum)", _OSC),
+    "vibration_growth_factor": ("", "ratio of the largest corner-yaw amplitude to the level before the "
+                                "growth", _OSC),
+    "vibration_max_growth_rate_per_s": ("1/s", "largest growth rate d ln(amplitude)/dt of the "
+                                        "corner-yaw oscillation (linear theory: Re lambda)", _OSC),
+    "energy_input_J": ("J", "work of the contact forces on the moving magnets over the run (E_mech at "
+                       "the end)", _NO),
+    "attraction_total_mean_N": ("N", "mean total normal force of all elements over the analysis window",
+                                _NO),
+    "linear_stability": ("", "quasi-steady states along the run's velocities: max Re lambda [1/s], the "
+                         "critical pair's Re lambda [1/s] and frequency [Hz] (28 states incl. fluxes)",
+                         _NO),
+    "linearly_unstable_velocities_kmh": ("km/h", "velocities of linear_stability with max Re lambda > 0",
+                                         _NO),
+}
+
+#: PNG files of a run -> what they show
+PLOT_FILES = {
+    "corner_yaw.png": "corner yaw angles psi_1..4 (the coordinates of the 28 Hz corner-yaw mode) over "
+                      "time and over velocity, about their slowly varying mean; the vertical range is "
+                      "set by the oscillation inside the analysis window (not by the shutdown)",
+    "velocity.png": "vehicle velocity over time",
+    "brake_forces.png": "pad forces F_Bx left/right, coil current and velocity over time; below, their "
+                        "oscillation about the slowly varying mean with its envelope (vertical range: "
+                        "the analysis window)",
+    "currents_fluxes.png": "branch currents i_14, i_23 and magnet fluxes over time",
+    "spectrogram.png": "spectrogram of the left pad force (colour bar: power spectral density in dB)",
+    "normal_forces.png": "normal force of every brake element, one panel per corner",
+}
+
+CORNERS = """\
+Coordinates and numbering (docs/model.md, MODEL §1):
+  vehicle frame: x forward (direction of travel), y to the left, z up; the rail moves at -v_v.
+  corners: 1 front-left, 2 front-right, 3 rear-right, 4 rear-left
+           (left rail: 1 and 4, branch "14"; right rail: 2 and 3, branch "23"), seen from above:
+
+      4 rear-left  ---------------  1 front-left        y (left)
+           |                             |              ^
+           |                             |              |
+      3 rear-right ---------------  2 front-right       +--> x (travel)
+
+  brake elements e = 1..n_e per magnet, front to rear (1 = front endpiece).
+  yaw psi: counter-clockwise seen from above (about +z); x, y, psi of a corner are the
+  displacement of its reference point from the nominal position.
+"""
+
+
+def _wrap(text: str, indent: str) -> str:
+    return textwrap.fill(text, 100, initial_indent=indent, subsequent_indent=indent + "  ")
+
+
+def csv_units() -> list[str]:
+    """One line per timeseries key: how its CSV columns are named and their unit."""
+    names = {
+        "q": "q_<corner>_<x|y|psi>", "qd": "qd_<corner>_<x|y|psi>", "phi": "phi_<corner>",
+        "i_branch": "i_branch_<14|23>", "F_N": "F_N_<corner>_<element>",
+        "F_R": "F_R_<corner>_<element>_<x|y>", "v_rel": "v_rel_<corner>_<element>_<x|y>",
+        "gap": "gap_<corner>_<element>", "F_pad": "F_pad_<left|right>",
+    }
+    return [f"  {names.get(k, k):<32} [{u}]" for k, (_, u, _) in NPZ_FIELDS.items()]
+
+
+def readme_text(summary: dict, files: list[str]) -> str:
+    """The README.txt of a results directory holding ``files`` (names), for ``summary``."""
+    from mtb_mbs.report.labels import overrides_text
+
+    sc = summary.get("scenario", {}) if isinstance(summary.get("scenario"), dict) else {}
+    lines = [
+        f"mtb-mbs results: scenario {sc.get('name', '?')}",
+        "=" * 60,
+        _wrap(" ".join(str(sc.get("description", "")).split()), ""),
+        "",
+        "parameter overrides: " + overrides_text(sc.get("params_overrides")),
+        "",
+        "This directory holds one complete run: it was written into a temporary directory and",
+        "moved here when complete; MANIFEST.json (written last) lists every file with its size",
+        "and SHA-256. SI units everywhere except velocities named _kmh.",
+        "",
+        "Files",
+        "-----",
+    ]
+    desc = {
+        "README.txt": "this file",
+        "MANIFEST.json": "every file of the set with size and SHA-256, the command and the time",
+        "timeseries.npz": "all output rows (numpy .npz, compressed): keys below",
+        "timeseries.csv": "the same rows flattened, one column per scalar (header = column names below)",
+        "params.json": "the resolved parameter set (mtb_mbs.model.params.params_from_dict reads it)",
+        "summary.json": "run facts and oscillation measures: keys below",
+        "animation.html": "self-contained 3D animation of the frame vibration (opens offline in a browser)",
+        **PLOT_FILES,
+    }
+    for f in sorted(set(files) | {"README.txt", "MANIFEST.json"}):
+        lines.append(_wrap(f"{f}: {desc.get(f, '')}", "  "))
+    lines += ["", "timeseries.npz keys (shape, unit)", "---------------------------------"]
+    for k, (shape, unit, meaning) in NPZ_FIELDS.items():
+        lines.append(_wrap(f"{k} {shape} [{unit}]: {meaning}", "  "))
+    if "timeseries.csv" in files:
+        lines += ["", "timeseries.csv columns (corner 1..4, element 1..n_e)", "-" * 50, *csv_units()]
+    lines += ["", CORNERS, "summary.json keys ([unit]; OSC = an oscillation measure about the slowly "
+              "varying mean)", "-" * 60]
+    for k in summary:
+        unit, meaning, osc = SUMMARY_FIELDS.get(k, ("", "(not described)", False))
+        lines.append(_wrap(f"{k}{f' [{unit}]' if unit else ''}{' OSC' if osc else ''}: {meaning}", "  "))
+    return "\n".join(lines) + "\n"

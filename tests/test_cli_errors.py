@@ -1,0 +1,148 @@
+"""One error style for every command, help on every option, the same scenario forms on every
+command, and the input gaps of issue 12 (in-process, fast)."""
+import argparse
+import json
+
+import pytest
+
+from mtb_mbs.cli.app import EXIT_CODES, build_parser, main
+from mtb_mbs.model.resources import SCENARIO_DIR, STUDY_DIR, catalogue, one_line
+
+
+def _subparsers():
+    parser = build_parser()
+    act = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return parser, act.choices
+
+
+def test_every_option_of_every_command_has_help_and_shows_its_default():
+    parser, subs = _subparsers()
+    assert set(subs) >= {"params", "modes", "scenarios", "run", "stability", "animate", "validate", "study"}
+    for name, sp in subs.items():
+        text = sp.format_help()
+        for a in sp._actions:
+            if isinstance(a, argparse._HelpAction):
+                continue
+            label = a.option_strings or [a.dest]
+            assert a.help and a.help.strip(), f"{name} {label}: no help text"
+            if a.option_strings and a.default not in (None, False, [], argparse.SUPPRESS):
+                rendered = sp._get_formatter()._expand_help(a) if a.help else ""
+                assert "default" in rendered, f"{name} {label}: default {a.default!r} not shown"
+        assert "%(default)" not in text
+    top = parser.format_help()
+    for code, meaning in EXIT_CODES.items():
+        assert f"{code:>3}  {meaning}" in top
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["run", "--bogus"], "unrecognized arguments: --bogus"),
+    (["stability", "--n", "many"], "stability: argument --n: invalid int value"),
+    (["stability", "--model", "quantum"], "argument --model: invalid choice"),
+    (["animate"], "animate: the following arguments are required: RESULTS_DIR"),
+    (["nonsense"], "invalid choice: 'nonsense'"),
+])
+def test_argument_errors_have_the_one_error_style(argv, fragment, capsys):
+    with pytest.raises(SystemExit) as ei:
+        main(argv)
+    assert ei.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("mtb-mbs: error: ") and fragment in err and "Traceback" not in err
+    assert err.count("\n") == 1                      # one line
+
+
+@pytest.mark.parametrize("argv, option", [
+    (["stability", "--v-max-kmh", "nan"], "--v-max-kmh nan"),
+    (["stability", "--v-max-kmh", "inf"], "--v-max-kmh inf"),
+    (["stability", "--v-min-kmh", "-3"], "--v-min-kmh -3"),
+    (["stability", "--v-max-kmh", "1e9"], "--v-max-kmh 1000000000"),
+    (["stability", "--v-min-kmh", "20", "--v-max-kmh", "10"], "--v-min-kmh 20: must be < --v-max-kmh 10"),
+    (["stability", "--n", "1"], "--n 1: must be an integer in [2, 5000]"),
+    (["stability", "--cycle-at", "nan"], "--cycle-at nan"),
+    (["run", "--max-output-gb", "nan", "--no-animation"], "--max-output-gb nan"),
+])
+def test_nan_inf_and_absurd_velocities_name_the_option(argv, option, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("mtb-mbs: error: ") and option in err and "Traceback" not in err
+
+
+def _scenario(tmp_path, manoeuvre: str, name="bad"):
+    f = tmp_path / f"{name}.toml"
+    f.write_text('description = "test"\n[params]\n[manoeuvre]\n' + manoeuvre)
+    return f
+
+
+@pytest.mark.parametrize("cmd", [["params"], ["modes"], ["stability", "--n", "3"], ["run", "--scenario"]])
+def test_scenario_option_validates_the_whole_file_on_every_command(cmd, tmp_path, capsys):
+    """A scenario with good [params] and a bad [manoeuvre]: every command that takes --scenario
+    rejects it as `run` does (before, params/stability read only [params])."""
+    f = _scenario(tmp_path, "initial_velocity_kmh = 30.0\nwarp_factor = 9\n")
+    argv = cmd + [str(f)] if cmd[-1] == "--scenario" else cmd + ["--scenario", str(f)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"mtb-mbs: error: {f}: [manoeuvre] unknown key 'warp_factor'")
+
+
+@pytest.mark.parametrize("form", ["critical_braking", "critical_braking.toml", "FILE"])
+def test_scenario_names_files_and_toml_names_are_the_same_on_every_command(form, capsys):
+    value = str(SCENARIO_DIR / "critical_braking.toml") if form == "FILE" else form
+    assert main(["params", "--json", "--scenario", value]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["parameters"]["damping"]["modal_damping_ratio"] == pytest.approx(0.002)   # its [params]
+    assert main(["modes", "--json", "--scenario", value]) == 0
+    assert json.loads(capsys.readouterr().out)
+
+
+def test_unknown_scenario_name_lists_the_known_ones(capsys):
+    assert main(["params", "--scenario", "no_such_brake"]) == 2
+    err = capsys.readouterr().err
+    assert "no_such_brake: no such scenario file or name" in err and "reference_braking" in err
+    assert main(["study", "no_such_study"]) == 2
+    assert "known study names: beam_stiffness" in capsys.readouterr().err
+
+
+def test_scenarios_command_lists_every_shipped_file_with_its_one_line_description(capsys):
+    assert main(["scenarios", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    shipped_sc = sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
+    shipped_st = sorted(p.stem for p in STUDY_DIR.glob("*.toml"))
+    assert [e["name"] for e in d["scenarios"]] == shipped_sc and [e["name"] for e in d["studies"]] == shipped_st
+    for e in d["scenarios"] + d["studies"]:
+        assert e["description"] and "\n" not in e["description"] and len(e["description"]) <= 110
+    assert main(["scenarios"]) == 0
+    text = capsys.readouterr().out
+    for e in catalogue("scenario"):
+        assert f"{e['name']}" in text and e["description"] in text
+
+
+def test_one_line_takes_the_first_sentence():
+    assert one_line("Braking 40 -> 0 km/h (Fig. 3a). More text.\nEven more.") == "Braking 40 -> 0 km/h (Fig. 3a)."
+    long = "word " * 40
+    assert one_line(long, 50).endswith(" …") and len(one_line(long, 50)) <= 50
+
+
+def test_final_velocity_with_zero_deceleration_is_an_error(tmp_path, capsys):
+    f = _scenario(tmp_path, "initial_velocity_kmh = 30.0\nfinal_velocity_kmh = 5.0\ndeceleration_m_s2 = 0.0\n")
+    assert main(["params", "--scenario", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert "manoeuvre.final_velocity_kmh = 5 has no effect with deceleration_m_s2 = 0" in err
+
+
+def test_events_after_the_end_and_standstill_are_explicit_warnings(tmp_path, capsys):
+    f = _scenario(tmp_path, "initial_velocity_kmh = 0.0\nduration_s = 1.0\ncurrent_shutdown_s = 2.0\n")
+    assert main(["params", "--json", "--scenario", str(f)]) == 0
+    cap = capsys.readouterr()
+    assert json.loads(cap.out)                                        # stdout stays pure JSON
+    assert "mtb-mbs: warning: " in cap.err
+    assert "current_shutdown_s = 2 is not before the end of the run (duration_s = 1)" in cap.err
+    assert "initial_velocity_kmh = 0: the brake starts at standstill" in cap.err
+
+
+def test_output_beyond_the_budget_is_refused_before_computing(tmp_path, capsys):
+    f = _scenario(tmp_path, "initial_velocity_kmh = 30.0\nduration_s = 3000.0\n")
+    f.write_text(f.read_text() + "[solver]\noutput_rate_hz = 10000.0\n")
+    out = tmp_path / "out"
+    assert main(["run", str(f), "-o", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "solver.output_rate_hz = 10000 over manoeuvre.duration_s = 3000 s gives 30000001 output rows" in err
+    assert "budget 2 GB, --max-output-gb" in err and not out.exists()

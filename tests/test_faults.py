@@ -1,0 +1,258 @@
+"""File-system faults, signals and concurrency around the results directory (issue 12, must show).
+
+Each test asserts the message, the exit code and the state of the directory afterwards.
+Real faults where the machine allows: a small tmpfs (full disk) and a read-only tmpfs are
+mounted when the tests run as root with mount rights; otherwise (or with MTB_TEST_NO_MOUNT=1)
+the read-only case falls back to a chmod-ed directory (non-root) and the full disk to an
+injected ENOSPC.
+"""
+import contextlib
+import errno
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from mtb_mbs.cli.app import main
+from mtb_mbs.output import MANIFEST, ResultSet, verify
+
+ROOT = Path(__file__).resolve().parents[1]
+SHORT = """description = "fault tests: 0.3 s braking at 30 km/h"
+[params]
+[manoeuvre]
+initial_velocity_kmh = 30.0
+deceleration_m_s2 = 1.5
+duration_s = {T}
+[solver]
+output_rate_hz = 1000.0
+"""
+
+
+def _scenario(tmp_path, T=0.3, name="short"):
+    f = tmp_path / f"{name}.toml"
+    f.write_text(SHORT.format(T=T))
+    return f
+
+
+@contextlib.contextmanager
+def _tmpfs(path: Path, size: str, *options: str):
+    """A tmpfs mounted at ``path`` (yields None if this machine does not allow mounting)."""
+    path.mkdir(parents=True, exist_ok=True)
+    if os.geteuid() != 0 or shutil.which("mount") is None or os.environ.get("MTB_TEST_NO_MOUNT"):
+        yield None
+        return
+    opts = ",".join((f"size={size}", *options))
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", opts, "tmpfs", str(path)], capture_output=True)
+    if r.returncode != 0:
+        yield None
+        return
+    try:
+        yield path
+    finally:
+        subprocess.run(["umount", "-l", str(path)], capture_output=True)
+
+
+def _leftovers(out: Path) -> list[str]:
+    return sorted(p.name for p in out.parent.iterdir() if p.name.startswith(f".{out.name}."))
+
+
+def _old_set(out: Path) -> dict:
+    """A committed result set standing in for an earlier run."""
+    with ResultSet(out, kind="run") as rs:
+        (rs.path / "summary.json").write_text('{"old": true}\n')
+        (rs.path / "timeseries.npz").write_bytes(b"old")
+    return verify(out)
+
+
+def _env():
+    env = dict(os.environ, MPLBACKEND="Agg", PYTHONUNBUFFERED="1")
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    return env
+
+
+def _start(args, cwd):
+    return subprocess.Popen([sys.executable, "-m", "mtb_mbs.cli", *args], cwd=cwd, env=_env(),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for(pred, timeout=120.0, proc=None):
+    t_end = time.monotonic() + timeout
+    while time.monotonic() < t_end:
+        if pred():
+            return True
+        if proc is not None and proc.poll() is not None:
+            return False
+        time.sleep(0.005)
+    return False
+
+
+def _tmp_dirs(out: Path):
+    return sorted(out.parent.glob(f".{out.name}.tmp-*"))
+
+
+# ------------------------------------------------------------------ in-process faults
+def test_output_path_that_is_a_file(tmp_path, capsys):
+    f = _scenario(tmp_path)
+    target = tmp_path / "results"
+    target.write_text("not a directory")
+    for out in (target, target / "sub"):
+        assert main(["run", str(f), "-o", str(out), "--quiet"]) == 4
+        err = capsys.readouterr().err
+        assert err.startswith("mtb-mbs: error: results directory ") and "is a file, not a directory" in err
+        assert "Traceback" not in err
+    assert target.read_text() == "not a directory" and _leftovers(target) == []
+
+
+def test_read_only_directory(tmp_path, capsys):
+    f = _scenario(tmp_path)
+    with _tmpfs(tmp_path / "ro", "1m", "ro") as ro:
+        if ro is None:
+            if os.geteuid() == 0:
+                pytest.skip("root without mount rights: no read-only location can be made")
+            ro = tmp_path / "ro"
+            ro.chmod(0o555)
+        for cmd in (["run", str(f), "--quiet"], ["stability", "--n", "3"]):
+            assert main([*cmd, "-o", str(ro / "out")]) == 4
+            err = capsys.readouterr().err
+            assert err.startswith("mtb-mbs: error: ") and f"'{ro / 'out'}'" in err
+            assert ("Read-only file system" in err or "Permission denied" in err) and "Traceback" not in err
+        assert list(ro.iterdir()) == []
+
+
+def test_not_enough_room_is_refused_before_computing(tmp_path, capsys):
+    f = _scenario(tmp_path)
+    with _tmpfs(tmp_path / "small", "1m") as small:
+        if small is None:
+            pytest.skip("no tmpfs: the free-space pre-flight is tested in test_result_set.py")
+        t0 = time.perf_counter()
+        assert main(["run", str(f), "-o", str(small / "out"), "--quiet"]) == 4
+        err = capsys.readouterr().err
+        assert "not enough free space on its file system" in err and "MB needed" in err
+        assert time.perf_counter() - t0 < 5.0               # refused before the simulation
+        assert list(small.iterdir()) == []
+
+
+def test_full_disk_while_writing_leaves_no_partial_set(tmp_path, capsys, monkeypatch):
+    """The disk fills up while the results are written (the pre-flight estimate was passed):
+    a real ENOSPC on a 1 MB tmpfs when the machine allows, else an injected one."""
+    f = _scenario(tmp_path)
+    import mtb_mbs.report.results as results
+    monkeypatch.setattr(results, "estimate_result_bytes", lambda *a, **k: 0)  # somebody else fills the disk
+    with _tmpfs(tmp_path / "small", "1m") as small:
+        where = small if small is not None else tmp_path
+        out = where / "out"
+        if small is None:
+            real = os.fsync
+            calls = []
+
+            def fsync(fd):
+                calls.append(fd)
+                if len(calls) > 2:
+                    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+                return real(fd)
+            monkeypatch.setattr(os, "fsync", fsync)
+        assert main(["run", str(f), "-o", str(out), "--quiet", "--no-animation"]) == 4
+        err = capsys.readouterr().err
+        assert err.startswith(f"mtb-mbs: error: results directory '{out}': writing failed "
+                              "(No space left on device); nothing was written, ")
+        assert f"'{out}' was not created" in err and "Traceback" not in err
+        assert not out.exists() and _leftovers(out) == []
+        if small is not None:
+            assert os.statvfs(small).f_bfree * os.statvfs(small).f_frsize > 900_000   # space given back
+
+
+# ------------------------------------------------------------------ signals (subprocesses)
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
+def test_signal_while_writing_the_results(sig, tmp_path):
+    """Ctrl-C and SIGKILL while the files are written over an older result set (--force):
+    the older set stays whole; SIGINT cleans up and says so, SIGKILL leaves a temporary
+    directory that the next run removes with a note."""
+    f = _scenario(tmp_path)
+    out = tmp_path / "out"
+    old = _old_set(out)
+    p = _start(["run", str(f), "-o", str(out), "--force", "--quiet"], tmp_path)
+    hit = _wait_for(lambda: any((d / "timeseries.npz").is_file() for d in _tmp_dirs(out)), proc=p)
+    assert hit, p.communicate()
+    p.send_signal(sig)
+    so, se = p.communicate(timeout=120)
+    assert verify(out) == old and json.loads((out / "summary.json").read_text()) == {"old": True}
+    if sig == signal.SIGINT:
+        assert p.returncode == 130
+        assert se.strip().splitlines()[-1] == ("mtb-mbs: interrupted: nothing was written, "
+                                               "the previous result set is unchanged")
+        assert "Traceback" not in se and so == ""
+        assert _leftovers(out) == []
+        return
+    assert p.returncode == -signal.SIGKILL
+    stale = _tmp_dirs(out)
+    assert len(stale) == 1 and (stale[0] / "timeseries.npz").is_file()
+    r = subprocess.run([sys.executable, "-m", "mtb_mbs.cli", "run", str(f), "-o", str(out), "--force",
+                        "--quiet", "--no-animation", "--no-plots"], cwd=tmp_path, env=_env(),
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert f"mtb-mbs: note: removed '{stale[0]}', left by an interrupted or killed run" in r.stderr
+    m = verify(out)
+    assert m["kind"] == "run" and "summary.json" in m["files"] and "velocity.png" not in m["files"]
+    assert _leftovers(out) == []
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_interrupt_during_the_simulation_is_not_a_divergence(sig, tmp_path):
+    """Ctrl-C / SIGTERM inside the Exudyn solver: "interrupted", exit 130, no traceback,
+    no results directory (before, Exudyn reported a failed user function: exit 3 'diverged')."""
+    f = _scenario(tmp_path, T=60.0)
+    out = tmp_path / "out"
+    p = _start(["run", str(f), "-o", str(out), "--no-animation"], tmp_path)
+    # the progress bar of the simulation has started
+    assert _wait_for(lambda: bool(_tmp_dirs(out)), proc=p)
+    time.sleep(2.0)
+    p.send_signal(sig)
+    so, se = p.communicate(timeout=120)
+    assert p.returncode == 130, se
+    assert se.strip().splitlines()[-1] == "mtb-mbs: interrupted: nothing was written, " \
+                                          f"'{out.name}' was not created".replace(out.name, str(out))
+    assert "diverged" not in se and "Traceback" not in se and "SOLVER FAILED" not in so + se
+    assert not out.exists() and _leftovers(out) == []
+
+
+@pytest.mark.slow
+def test_two_concurrent_runs_cannot_mix(tmp_path):
+    f = _scenario(tmp_path, T=20.0)
+    out = tmp_path / "out"
+    a = _start(["run", str(f), "-o", str(out), "--quiet", "--no-animation", "--no-plots"], tmp_path)
+    assert _wait_for(lambda: bool(_tmp_dirs(out)), proc=a)
+    b = subprocess.run([sys.executable, "-m", "mtb_mbs.cli", "run", str(f), "-o", str(out), "--force",
+                        "--quiet"], cwd=tmp_path, env=_env(), capture_output=True, text=True, timeout=300)
+    assert b.returncode == 5
+    assert b.stderr.startswith(f"mtb-mbs: error: results directory '{out}' is being written by another "
+                               f"mtb-mbs process (pid {a.pid} on ")
+    assert "wait for it to finish or choose another output directory" in b.stderr
+    so, se = a.communicate(timeout=300)
+    assert a.returncode == 0, se
+    m = verify(out)
+    assert m["kind"] == "run" and set(m["files"]) == {"README.txt", "params.json", "summary.json",
+                                                      "timeseries.npz", "timeseries.csv"}
+    assert _leftovers(out) == []
+
+
+@pytest.mark.slow
+def test_interrupted_study_says_how_many_variants_are_finished(tmp_path):
+    out = tmp_path / "study"
+    p = _start(["study", "friction", "-o", str(out)], tmp_path)
+    assert _wait_for(lambda: len(list((out / "variants").glob("*.json"))) >= 2, proc=p), p.communicate()
+    p.send_signal(signal.SIGINT)
+    so, se = p.communicate(timeout=120)
+    assert p.returncode == 130, se
+    n = len(list((out / "variants").glob("*.json")))
+    last = se.strip().splitlines()[-1]
+    assert last == (f"mtb-mbs: interrupted: {n} of 18 variants finished (kept in {out / 'variants'}); "
+                    "the summary was not written; rerun the same command to resume")
+    assert "Traceback" not in se and not (out / "summary.csv").exists()

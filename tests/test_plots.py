@@ -1,0 +1,104 @@
+"""The plots show the phenomenon: read the PNGs' own source description (text chunk written by
+mtb_mbs.report.plots.save_png), not pixels."""
+import numpy as np
+import pytest
+
+from mtb_mbs.report.plots import HEADROOM, read_plot_meta, write_plots
+
+F_MODE = 28.0          # Hz, the frame mode
+A_WIN = 2.0e-6         # rad: corner-yaw oscillation inside the analysis window
+A_SHUT = 4.0e-4        # rad: transient after the current shutdown (200 x larger)
+T_WIN = 3.0            # s: end of the analysis window (shutdown)
+
+
+def _rows(with_oscillation=True):
+    """Synthetic run: braking 36 -> 21.6 km/h, quasi-static yaw ramp, a small 28 Hz oscillation in
+    the window and a large decaying transient after the shutdown at T_WIN."""
+    t = np.arange(0.0, 4.0 + 1e-9, 1e-3)
+    nt = t.size
+    v = 10.0 - 1.0 * t
+    w = 2 * np.pi * F_MODE
+    osc = np.where(t < T_WIN, A_WIN * np.sin(w * t), 0.0) if with_oscillation else np.zeros(nt)
+    shut = np.where(t >= T_WIN, A_SHUT * np.exp(-(t - T_WIN) / 0.15) * np.sin(w * (t - T_WIN)), 0.0)
+    q = np.zeros((nt, 4, 3))
+    signs = np.array([1.0, -1.0, 1.0, -1.0])
+    for k in range(4):
+        q[:, k, 2] = signs[k] * (3e-4 + 2e-4 * (t / 4.0) ** 2 + osc + shut)
+    F0 = 9e3 + 500.0 * t
+    F_pad = np.stack([F0 + 1e7 * (osc + shut), F0 - 1e7 * (osc + shut)], axis=1)
+    return {"t": t, "v_v": v, "q": q, "F_pad": F_pad, "i_branch": np.full((nt, 2), 7.9),
+            "phi": np.full((nt, 4), 0.02), "F_N": np.full((nt, 4, 5), 16e3)}
+
+
+SUMMARY = {"scenario": {"name": "synthetic_braking",
+                        "params_overrides": {"friction": {"lateral": False},
+                                             "damping": {"modal_damping_ratio": 0.002}}},
+           "analysis_window_s": [0.0, T_WIN], "frame_mode_hz": F_MODE,
+           "dominant_frequency_hz": F_MODE, "brake_force_dominant_frequency_hz": F_MODE}
+
+
+@pytest.fixture(scope="module")
+def plots(tmp_path_factory):
+    d = tmp_path_factory.mktemp("plots")
+    files = write_plots(d, _rows(), SUMMARY)
+    return {p.name: read_plot_meta(p) for p in files}
+
+
+def test_vibration_panels_are_scaled_by_the_oscillation_in_the_analysis_window(plots):
+    m = plots["corner_yaw.png"]
+    unit = m["vibration_unit"][1]
+    assert len(m["vibration_axes"]) == 2            # over time and over velocity
+    for i in m["vibration_axes"]:
+        lo, hi = m["axes"][i]["ylim"]
+        assert lo == pytest.approx(-hi)
+        amp = hi * unit / HEADROOM                   # the amplitude the panel was scaled to:
+        # the window's oscillation (less what the 0.2 s cubic smoothing of the mean takes of a
+        # 28 Hz sine, < 10 %) ...
+        assert 0.88 * A_WIN <= amp <= 1.01 * A_WIN
+        assert hi * unit < 0.05 * A_SHUT              # ... not the shutdown transient
+    assert m["axes"][2]["xlabel"] == "v_v [km/h]"
+    lo, hi = m["axes"][2]["xlim"]
+    v_win = 3.6 * (10.0 - np.array([T_WIN, 0.0]))       # 25.2 .. 36 km/h inside the window
+    span = v_win[1] - v_win[0]
+    assert hi < lo                                          # braking reads left to right, as in time
+    assert v_win[0] - 0.1 * span <= hi <= v_win[0] + 0.1 * span and v_win[1] - 0.1 * span <= lo <= v_win[1] + 0.1 * span
+    b = plots["brake_forces.png"]
+    (i,) = b["vibration_axes"]
+    hi = b["axes"][i]["ylim"][1] * b["vibration_unit"][1]
+    assert 0.88 * 1e7 * A_WIN <= hi / HEADROOM <= 1.01 * 1e7 * A_WIN
+
+
+def test_a_still_window_is_not_scaled_to_the_shutdown(tmp_path):
+    files = write_plots(tmp_path, _rows(with_oscillation=False), SUMMARY)
+    m = read_plot_meta(next(p for p in files if p.name == "corner_yaw.png"))
+    hi = m["axes"][1]["ylim"][1] * m["vibration_unit"][1]
+    assert hi < 1e-3 * A_SHUT
+
+
+def test_every_plot_names_the_scenario_and_every_override(plots):
+    assert set(plots) == {"corner_yaw.png", "velocity.png", "brake_forces.png", "currents_fluxes.png",
+                          "spectrogram.png", "normal_forces.png"}
+    for name, m in plots.items():
+        assert m["footer"] == ("scenario synthetic_braking; overrides: friction.lateral = false, "
+                               "damping.modal_damping_ratio = 0.002"), name
+
+
+def test_spectrogram_has_a_colour_bar_and_a_plain_frequency_axis(plots):
+    m = plots["spectrogram.png"]
+    assert sum(a["is_colorbar"] for a in m["axes"]) == 1
+    cb = next(a for a in m["axes"] if a["is_colorbar"])
+    assert "dB" in cb["ylabel"]
+    (i,) = m["frequency_axes"]
+    assert m["axes"][i]["ylabel"] == "f [Hz]" and m["axes"][i]["y_offset_allowed"] is False
+    assert m["axes"][i]["ylim"] == [0.0, 200.0]
+
+
+def test_read_plot_meta_refuses_a_foreign_png(tmp_path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig = plt.figure()
+    fig.savefig(tmp_path / "x.png")
+    plt.close(fig)
+    with pytest.raises(ValueError, match="no mtb-mbs:plot text chunk"):
+        read_plot_meta(tmp_path / "x.png")

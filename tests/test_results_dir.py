@@ -1,0 +1,89 @@
+"""The results directory of `mtb-mbs run` as a person reads it: README.txt, MANIFEST.json,
+optional CSV, compressed NPZ, whole-set replacement (in-process runs of 0.3 s)."""
+import json
+import zipfile
+
+import numpy as np
+import pytest
+
+from mtb_mbs.cli.app import main
+from mtb_mbs.output import MANIFEST, verify
+from mtb_mbs.report.readme import NPZ_FIELDS, PLOT_FILES, SUMMARY_FIELDS
+from mtb_mbs.report.results import NPZ_KEYS, csv_columns
+
+SHORT = """description = "Results-directory test: 0.3 s braking at 30 km/h. Second sentence."
+[params]
+damping.modal_damping_ratio = 0.02
+[manoeuvre]
+initial_velocity_kmh = 30.0
+deceleration_m_s2 = 1.5
+duration_s = 0.3
+"""
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    d = tmp_path_factory.mktemp("rd")
+    f = d / "short.toml"
+    f.write_text(SHORT)
+    assert main(["run", str(f), "-o", str(d / "out"), "--quiet"]) == 0
+    return d / "out"
+
+
+def test_the_set_is_complete_and_listed_in_the_manifest(run_dir):
+    m = verify(run_dir)
+    on_disk = {p.name for p in run_dir.iterdir()} - {MANIFEST}
+    assert set(m["files"]) == on_disk
+    assert {"README.txt", "timeseries.npz", "timeseries.csv", "params.json", "summary.json",
+            "animation.html", *PLOT_FILES} <= on_disk
+    assert m["kind"] == "run" and m["scenario"] == "short"
+
+
+def test_every_summary_key_is_described_and_readme_names_them(run_dir):
+    s = json.loads((run_dir / "summary.json").read_text())
+    undescribed = [k for k in s if k not in SUMMARY_FIELDS]
+    assert undescribed == [], f"summary keys without a line in report/readme.py SUMMARY_FIELDS: {undescribed}"
+    readme = (run_dir / "README.txt").read_text()
+    for k in s:
+        assert f"\n  {k}" in readme
+    for name in (p.name for p in run_dir.iterdir()):
+        assert f"  {name}:" in readme, name
+    assert "scenario short" in readme and "damping.modal_damping_ratio = 0.02" in readme
+    assert "1 front-left, 2 front-right, 3 rear-right, 4 rear-left" in readme
+    # oscillation measures are marked, the quasi-static force range is not one
+    osc = [k for k, (_, _, o) in SUMMARY_FIELDS.items() if o]
+    assert "vibration_onset_velocity_kmh" in osc and "pad_force_max_oscillation_amplitude_N" in osc
+    range_key = next(k for k in s if k.startswith("brake_force_") and ("range" in k or "peak_to_peak" in k))
+    assert not SUMMARY_FIELDS[range_key][2] and "NOT a vibration amplitude" in SUMMARY_FIELDS[range_key][1]
+
+
+def test_every_csv_column_has_a_unit_in_the_readme(run_dir):
+    header = (run_dir / "timeseries.csv").read_text().split("\n", 1)[0].split(",")
+    keys = sorted(NPZ_FIELDS, key=len, reverse=True)
+    for col in header:
+        key = next((k for k in keys if col == k or col.startswith(k + "_")), None)
+        assert key is not None and NPZ_FIELDS[key][1], col
+    assert set(NPZ_FIELDS) == set(NPZ_KEYS)
+
+
+def test_npz_is_compressed(run_dir):
+    with zipfile.ZipFile(run_dir / "timeseries.npz") as z:
+        assert all(i.compress_type == zipfile.ZIP_DEFLATED for i in z.infolist())
+
+
+def test_no_csv_and_no_plots_leave_nothing_of_an_older_run(run_dir, tmp_path):
+    out = tmp_path / "out"
+    f = tmp_path / "short.toml"
+    f.write_text(SHORT)
+    assert main(["run", str(f), "-o", str(out), "--quiet", "--no-animation"]) == 0
+    assert (out / "timeseries.csv").is_file() and (out / "velocity.png").is_file()
+    assert main(["run", str(f), "-o", str(out), "--quiet", "--no-animation", "--no-csv", "--no-plots",
+                 "--force"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "README.txt", "params.json", "summary.json",
+                                                     "timeseries.npz"]
+    readme = (out / "README.txt").read_text()
+    assert "timeseries.csv" not in readme and "velocity.png" not in readme
+    d = np.load(out / "timeseries.npz")
+    names, _ = csv_columns({k: d[k] for k in NPZ_KEYS})      # the CSV can be rebuilt from the NPZ
+    assert "q_1_psi" in names
+    verify(out)
