@@ -74,6 +74,18 @@ def _sigterm(signum, frame):
     raise KeyboardInterrupt
 
 
+def _close_progress_bars() -> None:
+    """Close open tqdm bars (an interrupted loop leaves its bar open; its last refresh would
+    otherwise come after the message)."""
+    tq = sys.modules.get("tqdm")
+    cls = getattr(tq, "tqdm", None)
+    for bar in list(getattr(cls, "_instances", []) or []):
+        try:
+            bar.close()
+        except Exception:  # a bar that cannot redraw must not hide the message
+            pass
+
+
 def _error(msg: str) -> None:
     print(f"mtb-mbs: error: {msg}", file=sys.stderr)
 
@@ -94,6 +106,7 @@ def run_command(args) -> int:
         except BrokenPipeError:          # stdout closed by the reader (e.g. `| head`)
             code = 0
         except KeyboardInterrupt as exc:
+            _close_progress_bars()
             detail = str(exc)
             print("mtb-mbs: interrupted" + (f": {detail}" if detail else ""), file=sys.stderr)
             code = 130
