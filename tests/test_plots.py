@@ -34,7 +34,9 @@ SUMMARY = {"scenario": {"name": "synthetic_braking",
                         "params_overrides": {"friction": {"lateral": False},
                                              "damping": {"modal_damping_ratio": 0.002}}},
            "analysis_window_s": [0.0, T_WIN], "frame_mode_hz": F_MODE,
-           "dominant_frequency_hz": F_MODE, "brake_force_dominant_frequency_hz": F_MODE}
+           "dominant_frequency_hz": F_MODE, "brake_force_dominant_frequency_hz": F_MODE,
+           "vibration_onset_velocity_kmh": 33.0, "vibration_peak_velocity_kmh": None,
+           "hopf_points": [{"v_kmh": 34.2, "freq_hz": 28.0, "kind": "loss", "mode": "corner yaw"}]}
 
 
 @pytest.fixture(scope="module")
@@ -56,8 +58,8 @@ def test_vibration_panels_are_scaled_by_the_oscillation_in_the_analysis_window(p
         # 28 Hz sine, < 10 %) ...
         assert 0.88 * A_WIN <= amp <= 1.01 * A_WIN
         assert hi * unit < 0.05 * A_SHUT              # ... not the shutdown transient
-    assert m["axes"][2]["xlabel"] == "v_v [km/h]"
-    lo, hi = m["axes"][2]["xlim"]
+    assert m["axes"][3]["xlabel"] == "v_v [km/h]"
+    lo, hi = m["axes"][3]["xlim"]
     v_win = 3.6 * (10.0 - np.array([T_WIN, 0.0]))       # 25.2 .. 36 km/h inside the window
     span = v_win[1] - v_win[0]
     assert hi < lo                                          # braking reads left to right, as in time
@@ -66,6 +68,16 @@ def test_vibration_panels_are_scaled_by_the_oscillation_in_the_analysis_window(p
     (i,) = b["vibration_axes"]
     hi = b["axes"][i]["ylim"][1] * b["vibration_unit"][1]
     assert 0.88 * 1e7 * A_WIN <= hi / HEADROOM <= 1.01 * 1e7 * A_WIN
+
+
+def test_corner_yaw_envelope_on_a_log_scale_with_onset_and_hopf_marked(plots):
+    m = plots["corner_yaw.png"]
+    (i,) = m["envelope_axes"]
+    ax = m["axes"][i]
+    assert ax["yscale"] == "log"
+    lo, hi = ax["ylim"]
+    assert lo <= A_WIN <= hi and hi < A_SHUT            # the window's level, not the shutdown's
+    assert m["markers_kmh"] == {"onset 33.0 km/h": 33.0, "Hopf loss 34.20 km/h": 34.2}
 
 
 def test_a_still_window_is_not_scaled_to_the_shutdown(tmp_path):

@@ -125,6 +125,56 @@ def _shade_window(ax, summary, t):
         ax.axvspan(w[0], w[1], color="0.93", zorder=0, lw=0)
 
 
+def _velocity_markers(summary: dict) -> list[tuple[str, float, tuple[str, str]]]:
+    """(label, velocity km/h, (colour, line style)): the summary's vibration onset, peak, decay
+    and Hopf points (linear stability of the quasi-steady states)."""
+    out = []
+    for key, lab, style in (("vibration_onset_velocity_kmh", "onset", ("tab:orange", "--")),
+                            ("vibration_peak_velocity_kmh", "peak", ("tab:red", "--")),
+                            ("vibration_decay_velocity_kmh", "decay", ("tab:purple", "--"))):
+        v = summary.get(key)
+        if isinstance(v, (int, float)) and np.isfinite(v):
+            out.append((f"{lab} {v:.1f} km/h", float(v), style))
+    for h in summary.get("hopf_points") or []:
+        v = h.get("v_kmh") if isinstance(h, dict) else h
+        if isinstance(v, (int, float)) and np.isfinite(v):
+            kind = h.get("kind", "") if isinstance(h, dict) else ""
+            out.append((f"Hopf {kind} {v:.2f} km/h".replace("  ", " "), float(v), ("tab:blue", ":")))
+    return out
+
+
+def _time_at_velocity(t, v_kmh, v_mark: float):
+    """First time at which v_v passes ``v_mark`` (linear interpolation), None if never."""
+    d = np.asarray(v_kmh, float) - v_mark
+    idx = np.flatnonzero(np.sign(d[:-1]) * np.sign(d[1:]) <= 0)
+    if idx.size == 0:
+        return None
+    i = int(idx[0])
+    if d[i] == d[i + 1]:
+        return float(t[i])
+    return float(t[i] + (t[i + 1] - t[i]) * d[i] / (d[i] - d[i + 1]))
+
+
+def _velocity_ticks(ax, t, v_kmh) -> None:
+    """A top axis with the vehicle velocity at nice values (braking runs)."""
+    if np.ptp(v_kmh) < 1e-6:
+        return
+    from matplotlib.ticker import MaxNLocator
+
+    vals = MaxNLocator(6).tick_values(float(np.min(v_kmh)), float(np.max(v_kmh)))
+    pos, lab = [], []
+    for v in vals:
+        tm = _time_at_velocity(t, v_kmh, float(v))
+        if tm is not None and t[0] <= tm <= t[-1]:
+            pos.append(tm)
+            lab.append(f"{v:g}")
+    top = ax.twiny()
+    top.set_xlim(ax.get_xlim())
+    top.set_xticks(pos)
+    top.set_xticklabels(lab, fontsize=7)
+    top.set_xlabel("v_v [km/h]", fontsize=8)
+
+
 # ------------------------------------------------------------------ the plots
 def write_plots(outdir: str | Path, rows: dict, summary: dict) -> list[Path]:
     """All PNG plots of a run into ``outdir``; returns their paths."""
@@ -156,25 +206,47 @@ def write_plots(outdir: str | Path, rows: dict, summary: dict) -> list[Path]:
     uname, uf = _unit(lim_si, _ANGLE)
     lim = lim_si / uf
     braking = np.ptp(v_kmh) > 1e-6
-    fig, axs = plt.subplots(3 if braking else 2, 1, figsize=(9, 8.5 if braking else 6))
+    n_ax = 4 if braking else 3
+    fig, axs = plt.subplots(n_ax, 1, figsize=(9, 2.9 * n_ax))
     cols = ("C0", "C1", "C2", "C3")
     for k in range(4):
         axs[0].plot(t, psi[:, k] * 1e3, color=cols[k], lw=0.7, label=f"ψ_{k + 1}")
         axs[1].plot(t, devs[:, k] / uf, color=cols[k], lw=0.5, label=f"ψ_{k + 1}")
     axs[0].set_ylabel("ψ [mrad]")
+    verdict = summary.get("stability_verdict")
     axs[0].set_title("corner yaw angles (coordinates of the corner-yaw frame mode, "
-                     f"{summary.get('frame_mode_hz', float('nan')):.1f} Hz)")
+                     f"{summary.get('frame_mode_hz', float('nan')):.1f} Hz)"
+                     + (f"\n{verdict}" if verdict else ""), fontsize=9 if verdict else 10)
     axs[0].legend(loc="upper right", fontsize=7, ncol=4)
     axs[1].set_ylabel(f"ψ − mean [{uname}]")
     axs[1].set_ylim(-lim, lim)
     axs[1].set_title("oscillation about the slowly varying mean (range: analysis window, shaded)",
                      fontsize=9)
-    for a in axs[:2]:
+    # envelope on a log scale: growth from the disturbance level to the limit cycle
+    ax = axs[2]
+    env_max = envs.max(axis=1)
+    ax.semilogy(t, np.maximum(env_max, 1e-300), "k", lw=1.0, label="envelope, max over corners")
+    ew = env_max[mask]
+    top = float(ew.max()) if ew.size else 0.0
+    if top > 0:
+        bottom = max(float(ew[ew > 0].min()) if np.any(ew > 0) else top * 1e-6, top * 1e-6)
+        ax.set_ylim(bottom / 2.0, top * 2.0)
+    ax.set_ylabel("ψ envelope [rad]")
+    ax.set_title("corner-yaw envelope (log scale)", fontsize=9)
+    markers = _velocity_markers(summary)
+    for n, (label, v_mark, style) in enumerate(markers):
+        tm = _time_at_velocity(t, v_kmh, v_mark)
+        if tm is not None:
+            for a in axs[:3]:
+                a.axvline(tm, color=style[0], ls=style[1], lw=1.0, label=label if a is ax else None)
+    ax.legend(loc="lower right", fontsize=7)
+    for a in axs[:3]:
         a.set_xlabel("t [s]")
-        a.grid(True)
+        a.grid(True, which="both" if a is ax else "major", alpha=0.5 if a is ax else 1.0)
         _shade_window(a, summary, t)
+    _velocity_ticks(axs[0], t, v_kmh)
     if braking:
-        ax = axs[2]
+        ax = axs[3]
         for k in range(4):
             ax.plot(v_kmh[mask], devs[mask, k] / uf, color=cols[k], lw=0.5, label=f"ψ_{k + 1}")
         ax.set_xlabel("v_v [km/h]")
@@ -184,7 +256,9 @@ def write_plots(outdir: str | Path, rows: dict, summary: dict) -> list[Path]:
             ax.invert_xaxis()               # braking: read left to right as in time
         ax.set_title("over velocity (analysis window)", fontsize=9)
         ax.grid(True)
-    save(fig, "corner_yaw.png", {"vibration_axes": [1, 2] if braking else [1], "vibration_unit": [uname, uf]})
+    save(fig, "corner_yaw.png", {"vibration_axes": [1, 3] if braking else [1], "envelope_axes": [2],
+                                 "vibration_unit": [uname, uf],
+                                 "markers_kmh": {lab: v for lab, v, _ in markers}})
 
     fig, ax = plt.subplots(figsize=(8, 3.5))
     ax.plot(t, v_kmh, "k")
