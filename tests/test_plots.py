@@ -114,3 +114,32 @@ def test_read_plot_meta_refuses_a_foreign_png(tmp_path):
     plt.close(fig)
     with pytest.raises(ValueError, match="no mtb-mbs:plot text chunk"):
         read_plot_meta(tmp_path / "x.png")
+
+
+def test_study_plots_label_every_curve_and_name_the_study(tmp_path):
+    from mtb_mbs.studies import run_study
+
+    f = tmp_path / "small.toml"
+    f.write_text("""[study]
+name = "small"
+model = "minimal"
+velocities_kmh = [40.0, 20.0, 10.0, 5.0, 2.0]
+[params]
+damping.modal_damping_ratio = 0.004
+[grid]
+friction.characteristic = ["dry", "rational-dry", "high", "steep1", "steep2"]
+magnet.G_S = [100.0, 150.0]
+""")
+    res = run_study(f, tmp_path / "out", progress=False)
+    metas = {p.name: read_plot_meta(p) for p in res.files if str(p).endswith(".png")}
+    assert set(metas) == {"max_real_vs_velocity.png", "stability_map.png", "frame_mode.png"}
+    for m in metas.values():
+        assert m["footer"].startswith("study small (minimal model); base scenario none; base overrides: "
+                                      "damping.modal_damping_ratio = 0.004; varied: friction.characteristic, "
+                                      "magnet.G_S")
+    ax = metas["max_real_vs_velocity.png"]["axes"][0]
+    assert ax["legend"] and len(res.variants) == 10             # ten curves, all labelled
+    fm = metas["frame_mode.png"]["axes"][0]
+    assert fm["legend"] and fm["y_offset_allowed"] is False and fm["ylabel"].endswith("[Hz]")
+    sm = metas["stability_map.png"]["axes"]
+    assert any(a["is_colorbar"] for a in sm)

@@ -87,3 +87,31 @@ def test_no_csv_and_no_plots_leave_nothing_of_an_older_run(run_dir, tmp_path):
     names, _ = csv_columns({k: d[k] for k in NPZ_KEYS})      # the CSV can be rebuilt from the NPZ
     assert "q_1_psi" in names
     verify(out)
+
+
+def test_animation_has_a_colour_legend_and_names_the_scenario(run_dir, tmp_path):
+    from mtb_mbs.report.animation import export_animation, read_animation_html
+
+    html = (run_dir / "animation.html").read_text()
+    meta = read_animation_html(run_dir / "animation.html")["meta"]
+    assert 'id="mtb-legend"' in html and "element colour: normal force F_N [N]" in html
+    leg = meta["legend"]
+    d = np.load(run_dir / "timeseries.npz")
+    assert leg["kind"] == "colorbar" and leg["range"][0] == 0.0
+    assert d["F_N"].min() <= leg["range"][1] <= d["F_N"].max() * (1 + 1e-6)   # the colour map's top
+    assert len(leg["colors"]) == 11 and all(c.startswith("#") for c in leg["colors"])
+    assert "scenario short; overrides: damping.modal_damping_ratio = 0.02" in meta["title"]
+    out = export_animation(run_dir, tmp_path / "stick.html", color_by="stick_slip")
+    leg = read_animation_html(out)["meta"]["legend"]
+    assert leg["kind"] == "categories" and [e[0].split(" ")[0] for e in leg["entries"]] == ["stick", "slip"]
+
+
+def test_animate_into_the_results_directory_keeps_the_manifest_true(run_dir, tmp_path):
+    import shutil
+    d = tmp_path / "copy"
+    shutil.copytree(run_dir, d)
+    assert main(["animate", str(d), "--fps", "10", "--contact-sheet", str(d / "contact_sheet.png")]) == 0
+    m = verify(d)
+    assert "contact_sheet.png" in m["files"] and "animation.html" in m["files"]
+    (d / "timeseries.npz").write_bytes(b"tampered")
+    assert main(["animate", str(d)]) == 2          # a modified set is refused, not animated

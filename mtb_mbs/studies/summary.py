@@ -103,30 +103,40 @@ def write_plots(res: StudyResult) -> list[Path]:
     import matplotlib.pyplot as plt
     from matplotlib.colors import TwoSlopeNorm
 
-    from mtb_mbs.report.results import atomic_write_bytes
+    from mtb_mbs.report.labels import overrides_text
+    from mtb_mbs.report.plots import no_offset, save_png
 
     st = res.study
     ok = [r for r in res.variants if r.get("status") == "ok"]
     files = []
+    footer = (f"study {st.name} ({st.model} model); base scenario {st.base_scenario or 'none'}; "
+              f"base overrides: {overrides_text(st.base_overrides)}; varied: "
+              + (", ".join(st.varied_keys) or "-"))
 
     def save(fig, name):
-        buf = io.BytesIO()
-        fig.tight_layout()
-        fig.savefig(buf, format="png", dpi=110)
+        files.append(save_png(fig, res.out_dir / name, footer))
         plt.close(fig)
-        files.append(atomic_write_bytes(res.out_dir / name, buf.getvalue()))
 
     v = np.asarray(st.velocities_kmh)
     # 1. max Re λ over velocity
-    fig, ax = plt.subplots(figsize=(8, 5))
-    for r in ok:
-        ax.plot(v, np.array(r["max_real"], float), label=r["name"], lw=1.2)
+    n_ok = len(ok)
+    wide = n_ok > 8
+    fig, ax = plt.subplots(figsize=(11 if wide else 8, 5))
+    cmap = plt.get_cmap("tab20" if n_ok > 10 else "tab10")
+    styles = ("-", "--", ":", "-.")
+    for i, r in enumerate(ok):
+        ax.plot(v, np.array(r["max_real"], float), label=r["name"], lw=1.2, color=cmap(i % cmap.N),
+                ls=styles[(i // cmap.N) % len(styles)])
     ax.axhline(0, color="k", lw=0.8)
     ax.set_xlabel("v_v [km/h]")
     ax.set_ylabel("max Re λ [1/s]")
     ax.set_title(f"study {st.name}: {st.model} model")
-    if len(ok) <= 16:
-        ax.legend(fontsize=7)
+    if ok:    # every curve labelled: a legend beside the axes for many variants
+        if wide:
+            ax.legend(fontsize=6, ncol=1 + n_ok // 25, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                      borderaxespad=0.0)
+        else:
+            ax.legend(fontsize=7)
     save(fig, "max_real_vs_velocity.png")
 
     # 2. stability map
@@ -217,13 +227,14 @@ def write_plots(res: StudyResult) -> list[Path]:
         elif _is_log(x):
             ax.set_xscale("log")
         ax.set_xlabel(k1)
-        if len(groups) > 1 and len(groups) <= 12:
-            ax.legend(fontsize=7)
+        if len(groups) > 1:
+            ax.legend(fontsize=7, ncol=1 + len(groups) // 12, title=", ".join(keys[1:]), title_fontsize=7)
     else:
         ax.bar(np.arange(len(allr)), [r["frame_mode_hz"] for r in allr])
         ax.set_xticks(np.arange(len(allr)))
         ax.set_xticklabels([r["name"] for r in allr], rotation=30, ha="right", fontsize=7)
     ax.set_ylabel("second asymmetric frame mode [Hz]")
+    no_offset(ax, "y")
     ax.set_title("frame mode (magnets attracted)")
     save(fig, "frame_mode.png")
     return files

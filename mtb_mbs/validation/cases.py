@@ -59,6 +59,8 @@ HOPF_VARIANTS = (
 class CaseData:
     """Plot data of one reduced-model comparison."""
     name: str
+    overrides: tuple = ()                         # (key, value) parameter overrides of the case
+    options: tuple = ()                           # (key, value) model options of the case
     eig: dict = field(default_factory=dict)       # v_kmh -> (λ_reduced, λ_exudyn)
     sweep: dict | None = None                     # v_kmh, max_real_reduced, max_real_exudyn
     hopf: dict | None = None
@@ -69,7 +71,7 @@ def compare_point(variant: Variant, velocities_kmh, model=None, exu_model=None):
     """Quasi-steady states and eigenvalues at each velocity."""
     m = variant.build() if model is None else model
     e = ExudynReduced(config_from_reduced(m)) if exu_model is None else exu_model
-    checks, data = [], CaseData(variant.name)
+    checks, data = [], CaseData(variant.name, tuple(variant.overrides), tuple(variant.options))
     for vk in velocities_kmh:
         v = vk * KMH
         x_r = m.steady_state(v)

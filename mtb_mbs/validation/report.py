@@ -40,9 +40,19 @@ def format_chain(c: ChainResult) -> str:
     return "\n".join(lines)
 
 
-def _save_fig(fig, path: Path) -> None:
+def case_footer(name: str, overrides=(), options=()) -> str:
+    """Footer of a validation figure: the case and every override and model option it ran with."""
+    ov = ", ".join(f"{k} = {v}" for k, v in overrides) or "none (reference brake)"
+    op = ", ".join(f"{k} = {v}" for k, v in options)
+    return f"validation case {name}; overrides: {ov}" + (f"; model options: {op}" if op else "")
+
+
+def _save_fig(fig, path: Path, footer: str = "") -> None:
     import io
 
+    if footer:
+        fig.text(0.005, 0.004, footer, fontsize=6.5, color="0.25", ha="left", va="bottom")
+        fig.tight_layout(rect=(0, 0.03, 1, 1))
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     atomic_write_bytes(path, buf.getvalue())
@@ -56,6 +66,7 @@ def write_report(rep: ValidationReport, outdir) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     figs = []
     for d in rep.cases:
+        footer = case_footer(d.name, d.overrides, d.options)
         slug = d.name.replace(" ", "_").replace("%", "pct").replace(",", "").replace(".", "p")
         if d.time:
             fig = Figure(figsize=(9, 3.2 * len(d.time)))
@@ -70,7 +81,7 @@ def write_report(rep: ValidationReport, outdir) -> Path:
                 ax.set_xlabel("t [s]"); ax.set_ylabel("|difference| [rad]")
             fig.tight_layout()
             name = f"time_{slug}.png"
-            _save_fig(fig, out / name)
+            _save_fig(fig, out / name, footer)
             figs.append((f"Time histories, {d.name}", name))
         if d.eig:
             fig = Figure(figsize=(6, 4.5))
@@ -83,7 +94,7 @@ def write_report(rep: ValidationReport, outdir) -> Path:
             ax.legend(fontsize=6, ncol=2)
             fig.tight_layout()
             name = f"eig_{slug}.png"
-            _save_fig(fig, out / name)
+            _save_fig(fig, out / name, footer)
             figs.append((f"Eigenvalues, {d.name}", name))
         if d.sweep:
             fig = Figure(figsize=(6, 3.5))
@@ -94,7 +105,7 @@ def write_report(rep: ValidationReport, outdir) -> Path:
             ax.set_xlabel("v [km/h]"); ax.set_ylabel("max Re λ [1/s]"); ax.set_title(d.name); ax.legend()
             fig.tight_layout()
             name = f"sweep_{slug}.png"
-            _save_fig(fig, out / name)
+            _save_fig(fig, out / name, footer)
             figs.append((f"max Re λ over velocity, {d.name}", name))
     for c in rep.chains:
         fig = Figure(figsize=(7, 4))
@@ -107,7 +118,7 @@ def write_report(rep: ValidationReport, outdir) -> Path:
         ax.set_title(f"brake frame model → full model ({c.variant})"); ax.legend(fontsize=7)
         fig.tight_layout()
         name = f"chain_{c.variant.replace(' ', '_').replace('%', 'pct').replace('.', 'p')}.png"
-        _save_fig(fig, out / name)
+        _save_fig(fig, out / name, f"validation chain {c.variant}; overrides: {c.overrides or 'none (reference brake)'}")
         figs.append((f"max Re λ over velocity, brake frame model → full model, {c.variant}", name))
     if rep.cycle:
         fig = Figure(figsize=(8, 3.5))
@@ -121,7 +132,8 @@ def write_report(rep: ValidationReport, outdir) -> Path:
         ax.set_xlabel("t [s]"); ax.set_ylabel("yaw amplitude of corner 1 per 0.1 s [mrad]")
         ax.set_title(f"post-critical motion at {rep.cycle['v_kmh']:g} km/h"); ax.legend(fontsize=7)
         fig.tight_layout()
-        _save_fig(fig, out / "limit_cycle.png")
+        _save_fig(fig, out / "limit_cycle.png", f"post-critical runs at {rep.cycle['v_kmh']:g} km/h; overrides: "
+                  f"{rep.cycle.get('overrides') or 'none (reference brake)'}; lateral friction off")
         figs.append(("Post-critical yaw of corner 1", "limit_cycle.png"))
     md = [render_markdown(rep), "", "## Figures", ""]
     md += [f"### {title}\n\n![{title}]({name})\n" for title, name in figs]

@@ -246,7 +246,8 @@ def contact_sheet(results_dir, out_png=None, t0=None, t1=None, scale=None, n_fra
     else:
         legend = f"element colour: stick (green) if |v_rel| < {crange[1]:.3g} m/s, slip (red)"
     what = "vibration about the window mean" if amplify == "vibration" else "displacement"
-    fig.suptitle(f"{res.path.name}: {what} amplified x{scale:.3g}; {legend}", fontsize=10)
+    fig.suptitle(f"{what} amplified x{scale:.3g}; {legend}", fontsize=10)
+    fig.text(0.005, 0.004, res.label, fontsize=6.5, color="0.25", ha="left", va="bottom")
     if color_by == "normal_force" and crange[1] > 0:
         from matplotlib import colormaps
         from matplotlib.cm import ScalarMappable

@@ -74,6 +74,7 @@ class Results:
     elements: object              # geometry.layout.ElementLayout
     eps_v_m_per_s: float | None
     params_source: str            # "params.json" or "defaults"
+    label: str = ""               # the scenario and its overrides (summary.json), else the directory
 
 
 def _layout_defaults():
@@ -161,9 +162,17 @@ def load_results(results_dir) -> Results:
             raise AnimationInputError(f"'{ts}': key '{key}' has shape {a.shape}, expected {shape}")
         return a
 
+    label = path.name
+    sj = path / "summary.json"
+    if sj.is_file():
+        try:
+            from mtb_mbs.report.labels import summary_label
+            label = summary_label(json.loads(sj.read_text()))
+        except (OSError, ValueError, AttributeError):
+            pass
     return Results(path=path, t=t, q=q, F_N=opt("F_N", (nt, 4, n_e)), v_rel=opt("v_rel", (nt, 4, n_e, 2)),
                    F_brake=opt("F_brake", (nt,)), frame=frame, elements=elements, eps_v_m_per_s=eps_v,
-                   params_source=src)
+                   params_source=src, label=label)
 
 
 # --------------------------------------------------------------------------- kinematics
@@ -393,6 +402,27 @@ def _element_colors(res: Results, frame_times, color_by):
         rgb = np.where(stick[..., None], _STICK_RGB, _SLIP_RGB)
         return rgb.reshape(frame_times.size, 4, n_e, 3), (0.0, 2.0 * res.eps_v_m_per_s)
     raise AnimationInputError(f"color_by = {color_by!r}: must be one of {list(COLOR_MODES)}")
+
+
+def _hex(rgb) -> str:
+    r, g, b = (int(round(255 * float(np.clip(c, 0.0, 1.0)))) for c in rgb[:3])
+    return f"#{r:02x}{g:02x}{b:02x}"
+
+
+def colour_legend(data: "AnimationData") -> dict:
+    """What the element colours mean (shown in the HTML and stored in its metadata):
+    a colour bar for normal_force, the two categories for stick_slip, none for a uniform colour."""
+    lo, hi = (float(x) for x in data.color_range)
+    if data.color_by == "normal_force" and hi > lo:
+        from matplotlib import colormaps
+        stops = [_hex(colormaps["plasma"](x)) for x in np.linspace(0.0, 1.0, 11)]
+        return {"kind": "colorbar", "quantity": "normal force F_N", "unit": "N", "range": [lo, hi],
+                "colors": stops}
+    if data.color_by == "stick_slip" and hi > 0:
+        return {"kind": "categories", "quantity": "stick / slip",
+                "entries": [[f"stick (|v_rel| < {hi:.3g} m/s)", _hex(_STICK_RGB)], ["slip", _hex(_SLIP_RGB)]]}
+    return {"kind": "none", "quantity": "uniform colour (data for the colouring missing)",
+            "entries": [["element", _hex(_PLAIN_RGB)]]}
 
 
 def _check_scale(scale):

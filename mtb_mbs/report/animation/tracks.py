@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from mtb_mbs.report.animation.scene import (AnimationData, AnimationInputError, build_animation,
-                                            load_results, META_ID)
+                                            colour_legend, load_results, META_ID)
 
 
 # --------------------------------------------------------------------------- serialization
@@ -113,7 +113,7 @@ _BOOT_JS = r"""
   }
   if (/(?:^|&)nogui(?:&|$)/.test(window.location.hash.replace(/^#/, ""))) {
     var st = document.createElement("style");
-    st.textContent = ".dg.ac, .dg.main, #mtb-info { display: none !important; }";
+    st.textContent = ".dg.ac, .dg.main, #mtb-info, #mtb-legend { display: none !important; }";
     document.head.appendChild(st);
   }
   applyHash();
@@ -134,6 +134,7 @@ def _html(data: AnimationData, title: str) -> str:
         "color_range": list(data.color_range), "frame_time_first": float(data.frame_times[0]),
         "frame_time_last": float(data.frame_times[-1]),
         "bodies": sorted(data.transforms), "colored": sorted(data.colors),
+        "legend": colour_legend(data),
     }
     meta_s = json.dumps(meta).replace("</", "<\\/")
     js = _viewer_js()
@@ -143,14 +144,30 @@ def _html(data: AnimationData, title: str) -> str:
         "<!DOCTYPE html>\n<html>\n<head><meta charset=\"utf-8\"><title>" + _esc(title) + "</title>\n"
         "<style>body{margin:0;font-family:sans-serif}#meshcat-pane{width:100vw;height:100vh;overflow:hidden}"
         "#mtb-info{position:absolute;left:8px;bottom:8px;font-size:12px;color:#333;"
-        "background:rgba(255,255,255,.7);padding:2px 6px}</style>\n</head>\n<body>\n"
-        "<div id=\"meshcat-pane\"></div><div id=\"mtb-info\"></div>\n"
+        "background:rgba(255,255,255,.7);padding:2px 6px}"
+        "#mtb-legend{position:absolute;right:8px;bottom:8px;font-size:12px;color:#333;"
+        "background:rgba(255,255,255,.8);padding:4px 8px}</style>\n</head>\n<body>\n"
+        "<div id=\"meshcat-pane\"></div><div id=\"mtb-info\"></div>\n" + _legend_html(meta["legend"]) + "\n"
         f"<script type=\"application/json\" id=\"{META_ID}\">{meta_s}</script>\n"
         "<script type=\"text/plain\" id=\"mtb-commands\">\n" + "\n".join(blobs) + "\n</script>\n"
         "<script>\n" + js + "\n</script>\n"
         "<script>" + _BOOT_JS.replace("%META_ID%", META_ID) + "</script>\n"
         "</body>\n</html>\n"
     )
+
+
+def _legend_html(legend: dict) -> str:
+    """The colour legend as a small HTML box (colour bar with its range, or swatches)."""
+    if legend["kind"] == "colorbar":
+        lo, hi = legend["range"]
+        grad = ", ".join(legend["colors"])
+        return ("<div id=\"mtb-legend\"><div>" + _esc(f"element colour: {legend['quantity']} [{legend['unit']}]")
+                + "</div><div style=\"width:220px;height:12px;margin:3px 0;background:linear-gradient(to right, "
+                + grad + ")\"></div><div style=\"display:flex;justify-content:space-between\"><span>"
+                + f"{lo:.4g}</span><span>{0.5 * (lo + hi):.4g}</span><span>{hi:.4g}</span></div></div>")
+    items = "".join(f"<div><span style=\"display:inline-block;width:12px;height:12px;margin-right:6px;"
+                    f"background:{c}\"></span>{_esc(lab)}</div>" for lab, c in legend["entries"])
+    return "<div id=\"mtb-legend\"><div>" + _esc(f"element colour: {legend['quantity']}") + "</div>" + items + "</div>"
 
 
 def _esc(s: str) -> str:
@@ -173,7 +190,7 @@ def export_animation(results_dir, out_html=None, t0=None, t1=None, scale=None, f
     if not out.parent.is_dir():
         raise AnimationInputError(f"out_html '{out}': directory '{out.parent}' does not exist")
     what = "vibration about the mean" if data.amplify == "vibration" else "displacement"
-    title = (f"mtb-mbs {res.path.name}: t = {data.t0:.3f}–{data.t1:.3f} s, {data.fps} fps, "
+    title = (f"mtb-mbs, {res.label}: t = {data.t0:.3f}–{data.t1:.3f} s, {data.fps} fps, "
              f"{what} x{data.scale:.3g}, colour: {data.color_by.replace('_', ' ')}")
     if data.color_by == "normal_force":
         title += f" (0–{data.color_range[1]:.4g} N)"
