@@ -142,7 +142,7 @@ def cmd_study(args) -> int:
                             jobs=jobs, scheduler=args.scheduler, plots=not args.no_plots)
     except StudyInterrupted as exc:
         raise Interrupted(f"{exc} (finished variants kept in {out / 'variants'}; the summary was not "
-                          "written; rerun the same command to resume)") from None
+                          "written)") from None
     if args.json:
         print((out / "summary.json").read_text())
     elif st.sample is not None:
