@@ -109,6 +109,27 @@ def test_output_path_that_is_a_file(tmp_path, capsys):
     assert target.read_text() == "not a directory" and _leftovers(target) == []
 
 
+@pytest.mark.parametrize("cmd", [["stability", "--n", "3"], ["validate", "--quick"], ["study", "friction"],
+                                 ["run", "--quiet"]])
+def test_every_output_option_is_checked_before_computing(cmd, tmp_path, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    t0 = time.perf_counter()
+    assert main([*cmd, "-o", str(blocker / "out")]) == 4
+    err = capsys.readouterr().err
+    assert err.startswith("mtb-mbs: error: ") and f"'{blocker}' is a file, not a directory" in err
+    assert time.perf_counter() - t0 < 20.0          # refused at once, not after the computation
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+
+
+def test_animate_output_is_checked_before_the_animation_is_built(tmp_path, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    assert main(["animate", str(tmp_path), "-o", str(blocker / "anim.html")]) == 4
+    err = capsys.readouterr().err
+    assert err.startswith("mtb-mbs: error: output file ") and "is a file, not a directory" in err
+
+
 def test_read_only_directory(tmp_path, capsys):
     f = _scenario(tmp_path)
     with _tmpfs(tmp_path / "ro", "1m", "ro") as ro:
