@@ -161,7 +161,7 @@ def test_cli_reports_errors_cleanly():
     assert r.returncode == 2 and "invalid choice" in r.stderr
     r = subprocess.run([sys.executable, "-m", "mtb_mbs.cli", "stability", "--v-min-kmh", "0"],
                        capture_output=True, text=True)
-    assert r.returncode == 2 and "v_min_kmh" in r.stderr and "Traceback" not in r.stderr
+    assert r.returncode == 2 and "--v-min-kmh" in r.stderr and "Traceback" not in r.stderr
 
 
 def test_energy_of_simulated_cycles_matches_linear_mode():
