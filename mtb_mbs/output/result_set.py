@@ -126,19 +126,24 @@ def _check_room(target: Path, expected_bytes: int, what: str) -> None:
                           f"{_human(free)} free, about {_human(need)} needed")
 
 
+def _probe_writable(where: Path, path: Path, what: str) -> None:
+    """Create and remove an empty file in ``where`` (os.access is no test for root or a
+    read-only mount); OutputError naming ``path`` otherwise."""
+    try:
+        probe = where / f".{path.name}.probe-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise OutputError(f"{what} '{path}': cannot write in '{where}' ({_reason(exc)})") from None
+
+
 def check_output_file(path: str | Path, expected_bytes: int = 0, *, what: str = "output file") -> Path:
     """Pre-flight of a single output file (e.g. ``animate -o FILE.html``): not a directory,
     its directory exists or can be created and is writable, room for ``expected_bytes``."""
     path = Path(path)
     if path.is_dir():
         raise OutputError(f"{what} '{path}': is a directory")
-    parent = _make_parent(path, what)
-    try:
-        probe = parent / f".{path.name}.probe-{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as exc:
-        raise OutputError(f"{what} '{path}': cannot write in '{parent}' ({_reason(exc)})") from None
+    _probe_writable(_make_parent(path, what), path, what)
     _check_room(path, expected_bytes, what)
     return path
 
@@ -150,13 +155,7 @@ def check_output_dir(path: str | Path, expected_bytes: int = 0, *, what: str = "
     if path.exists() and not path.is_dir():
         raise OutputError(f"{what} '{path}': is a file, not a directory")
     _make_parent(path, what)
-    where = path if path.is_dir() else path.parent
-    try:
-        probe = where / f".{path.name}.probe-{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as exc:
-        raise OutputError(f"{what} '{path}': cannot write in '{where}' ({_reason(exc)})") from None
+    _probe_writable(path if path.is_dir() else path.parent, path, what)
     _check_room(path, expected_bytes, what)
     return path
 
