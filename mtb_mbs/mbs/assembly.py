@@ -25,10 +25,13 @@ Alternative frame (``frame="beams"``): track rods and connecting beams as
 ObjectBeamGeometricallyExact2D elements between their attachment points,
 joined rigidly to the magnets (revolute joint + rotation coordinate
 constraint); pads as coordinate springs at the connecting beams' midpoints.
-This variant needs an implicit or static solver (constraints); it exists as
-the cross-check of the condensed K_f (MODEL §2): static δ within 1 % of the
-condensation with 16 elements per beam. Dynamic runs with it work but are
-very slow (numerical Jacobians over ~400 coordinates, RTF ~ 3e-4).
+This variant needs an implicit or static solver (constraints); it is the
+cross-check of the condensed K_f (MODEL §2): static δ within 1 % of the
+condensation with 16 elements per beam. For dynamics the beams carry a small
+regularizing mass (ModelOptions.beam_mass_per_length_kg_m; massless beams make
+the mass matrix singular, which had the implicit solver fail and halve its
+step down to ~1e-7 s: RTF ~ 3e-4) and the solver uses the sparse linear solver
+(EigenSparse, 232 coordinates + 24 constraints): RTF ≈ 0.5 on one core.
 """
 from __future__ import annotations
 
@@ -95,6 +98,11 @@ class Drive:
     def u_array(self, t):
         t = np.asarray(t, dtype=float)
         return _drive_arr(np.ascontiguousarray(t).reshape(-1), self.array, 1).reshape(t.shape)
+
+
+def _zero_rates(mbs, t, itemNumber, x):
+    """ODE1 rates while the fluxes are held (static solve)."""
+    return [0.0] * len(x)
 
 
 @njit
@@ -199,7 +207,10 @@ class ModelOptions:
     use_cache: bool = True
     pads: bool = True                      # False: no transmission pads (static checks on K_f alone)
     beam_n_sub: int = 16
-    beam_mass_per_length_kg_m: float = 0.0
+    # distributed beam mass of frame="beams": the condensation's beams are massless (MODEL §2),
+    # whose singular mass matrix the implicit solver cannot start from; 0.01 kg/m (0.03 % of the
+    # magnets' mass) regularizes it and moves the frame modes by < 1e-4 (tests/test_beams_dynamics.py)
+    beam_mass_per_length_kg_m: float = 0.01
 
 
 class MbsModel:
@@ -275,7 +286,7 @@ class MbsModel:
         self.ode2_object = mbs.AddObject(ObjectGenericODE2(
             nodeNumbers=self.body_nodes, massMatrix=np.zeros((12, 12)),
             stiffnessMatrix=K, dampingMatrix=D, forceVector=list(fvec),
-            forceUserFunction=self._ode2_force))
+            forceUserFunction=self._ode2_force, jacobianUserFunction=self._ode2_jacobian))
         self.ode1_object = mbs.AddObject(ObjectGenericODE1(nodeNumbers=[self.flux_node],
                                                            rhsUserFunction=self._ode1_rhs))
         mbs.Assemble()
@@ -297,6 +308,7 @@ class MbsModel:
         cb = [tuple(r) for r in np.asarray(conn_beam_attachments(fr), dtype=float)]
         self.pad_nodes = []
         self.beam_objects = []
+        self.beam_ends = []   # (corner, node, attachment point in the corner's body frame)
         b = self.b
 
         def beam(k1, k2, att, section, pad=False):
@@ -322,6 +334,7 @@ class MbsModel:
                     bendingDamping=b * EI, axialDamping=b * EA, shearDamping=b * GA,
                     includeReferenceRotations=True)))
             for k, nd in ((k1, nodes[0]), (k2, nodes[-1])):
+                self.beam_ends.append((k, nd, np.array(att[k], dtype=float)))
                 mb = mbs.AddMarker(MarkerBodyPosition(bodyNumber=self.bodies[k],
                                                       localPosition=[att[k][0], att[k][1], 0.0]))
                 mn = mbs.AddMarker(MarkerNodePosition(nodeNumber=nd))
@@ -405,6 +418,16 @@ class MbsModel:
             return c[_C_F:_C_F + 12].copy()
         return self._rates(t, q, qd, phi, v, u)[0]
 
+    def _ode2_jacobian(self, mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
+        """Exact Jacobian of the user force for Exudyn's implicit and static solvers:
+        −(f_ODE2 ∂Q/∂q + f_ODE2_t ∂Q/∂q̇) (``model.core.rates_and_jacobian``; K and D are added
+        by Exudyn; the fluxes enter as held: their coupling is in the ODE1 part)."""
+        phi = np.asarray(mbs.systemData.GetODE1Coordinates(configuration=_CUR), dtype=float)[self.idx1]
+        dr = self.drive
+        _, _, J = mc.rates_and_jacobian(self.core, np.asarray(q, dtype=float).reshape(4, 3),
+                                        np.asarray(q_t, dtype=float).reshape(4, 3), phi, dr.v(t), dr.u(t))
+        return -(fODE2 * J[:12, :12] + fODE2_t * J[:12, 12:24])
+
     # ------------------------------------------------------------------ state
     def get_state(self, configuration=_CUR):
         sd = self.mbs.systemData
@@ -423,6 +446,56 @@ class MbsModel:
         sd.SetODE2Coordinates_t(list(np.asarray(qd, float).reshape(12)), configuration=Ini)
         sd.SetODE1Coordinates(list(np.asarray(phi, float).reshape(4)), configuration=Ini)
 
+    def perturbation_load(self, yaw_rad) -> np.ndarray:
+        """Corner moments (12,) under which the condensed frame (K_f + K_pad + the magnetic
+        lateral stiffness at the initial flux) yaws statically by yaw_rad (4,): the yaw
+        perturbation as a static load that both frame variants can carry consistently."""
+        phi = self.get_state(exu.ConfigurationType.Initial)[2]
+        K = self.K_total + mc.magnetic_lateral_stiffness(self.core_nofriction, phi, self.drive.v(0.0))
+        G = np.linalg.inv(0.5 * (K + K.T))[2::3, 2::3]     # yaw compliance under yaw moments
+        f = np.zeros(12)
+        f[2::3] = np.linalg.solve(G, np.asarray(yaw_rad, dtype=float).reshape(4))
+        return f
+
+    def set_beams_initial_state(self, yaw_perturbation_rad=None, yaw_rate_rad_s=None) -> None:
+        """Initial configuration of frame="beams": the static equilibrium at t = 0 (friction at
+        the drive's v_v(0), fluxes held: the quasi-steady state), with the yaw perturbation as
+        the static response to the moments ``perturbation_load`` that are released at t = 0
+        (beam nodes and joints consistent; a kink imposed at the joints would excite the stiff
+        local beam modes). yaw_rate_rad_s (4,): initial yaw rates of the magnets, their rigid
+        velocity field continued into the attached beam end nodes (joint-consistent)."""
+        if self._contiguous:
+            raise ValueError("set_beams_initial_state: frame='beams' only (condensed: set_initial_state)")
+        mbs, sd = self.mbs, self.mbs.systemData
+        Cur, Ini = exu.ConfigurationType.Current, exu.ConfigurationType.Initial
+        base = np.zeros(12) if self.options.external_Q is None else np.asarray(self.options.external_Q, float).reshape(12)
+        extra = np.zeros(12) if yaw_perturbation_rad is None else self.perturbation_load(yaw_perturbation_rad)
+        if np.any(extra):
+            mbs.SetObjectParameter(self.ode2_object, "forceVector", list(base + extra))
+            mbs.Assemble()
+        try:
+            self.solve_static(0.0, rtol=1e-8, atol=1e-3)
+            state = sd.GetSystemState(configuration=Cur)
+        finally:
+            if np.any(extra):
+                mbs.SetObjectParameter(self.ode2_object, "forceVector", list(base))
+                mbs.Assemble()
+        sd.SetSystemState(state, configuration=Ini)
+        sd.SetSystemState(state, configuration=Cur)
+        q2 = np.asarray(sd.GetODE2Coordinates(configuration=Ini), dtype=float)
+        v2 = np.zeros(q2.size)
+        if yaw_rate_rad_s is not None:
+            w = np.asarray(yaw_rate_rad_s, dtype=float).reshape(4)
+            psi = q2[self.idx2[2::3]]
+            v2[self.idx2[2::3]] = w
+            for k, node, a in self.beam_ends:
+                i = self.mbs.GetNodeODE2Index(node)
+                c, s_ = math.cos(psi[k]), math.sin(psi[k])
+                r = np.array([c * a[0] - s_ * a[1], s_ * a[0] + c * a[1]])
+                v2[i:i + 2] = w[k] * np.array([-r[1], r[0]])   # ω × r
+                v2[i + 2] = w[k]
+        sd.SetODE2Coordinates_t(list(v2), configuration=Ini)
+
     def add_ground_constraints(self, dofs) -> None:
         """Hold corner coordinates (indices into q) at zero by coordinate constraints, then re-assemble."""
         mbs = self.mbs
@@ -433,7 +506,7 @@ class MbsModel:
             mbs.AddObject(ObjectConnectorCoordinate(markerNumbers=[mg, mk]))
         mbs.Assemble()
 
-    def solve_static(self, t: float = 0.0, load_steps: int = 1) -> np.ndarray:
+    def solve_static(self, t: float = 0.0, load_steps: int = 1, rtol: float = 1e-5, atol: float = 1e-6) -> np.ndarray:
         """Static equilibrium q (12,) with the fluxes held at their initial values (Exudyn static solver)."""
         ss = exu.SimulationSettings()
         ss.solution.file.write = False
@@ -441,10 +514,31 @@ class MbsModel:
         ss.staticSolver.newton.maxIterations = 50
         ss.staticSolver.numberOfLoadSteps = int(load_steps)
         ss.staticSolver.constrainODE1Coordinates = True
-        ss.staticSolver.newton.relativeTolerance = 1e-5
-        ss.staticSolver.newton.absoluteTolerance = 1e-6
+        ss.staticSolver.newton.relativeTolerance = rtol
+        ss.staticSolver.newton.absoluteTolerance = atol
+        if not self._contiguous:
+            ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
         ss.staticSolver.computeLoadsJacobian = True
-        ok = self.mbs.SolveStatic(ss)
+        # the fluxes held: φ̇ = 0 during the static solve (Exudyn's static solver does not
+        # handle the ODE1 rates itself), the user force sees the held fluxes
+        mbs = self.mbs
+        mbs.SetObjectParameter(self.ode1_object, "rhsUserFunction", _zero_rates)
+        mbs.Assemble()
+        sd = mbs.systemData
+        Cur, Ini = exu.ConfigurationType.Current, exu.ConfigurationType.Initial
+        initial = sd.GetSystemState(configuration=Ini)
+        state = None
+        try:
+            ok = mbs.SolveStatic(ss)
+            state = sd.GetSystemState(configuration=Cur)
+        except exu.SolverError:
+            ok = False
+        finally:
+            mbs.SetObjectParameter(self.ode1_object, "rhsUserFunction", self._ode1_rhs)
+            mbs.Assemble()   # re-assembly resets the configurations: restore them
+            sd.SetSystemState(initial, configuration=Ini)
+            if state is not None:
+                sd.SetSystemState(state, configuration=Cur)
         if not ok:
             raise RuntimeError("Exudyn static solver did not converge")
         return self.get_state()[0]

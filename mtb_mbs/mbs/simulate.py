@@ -26,6 +26,7 @@ from mtb_mbs.model.scenario import COMPILED, EXPLICIT, Scenario, load_scenario
 
 _CUR = exu.ConfigurationType.Current
 CORNER_NAMES = ("1", "2", "3", "4")
+
 COORD_NAMES = ("x", "y", "psi")
 
 
@@ -113,13 +114,18 @@ def _settings(sc: Scenario, t0: float, t1: float) -> exu.SimulationSettings:
     ti.initialStepSize = min(1e-4, h_max)
     # end-of-step derivatives (post-step q̈, φ̇) must belong to the accepted state: Hermite output
     ti.explicit.computeEndOfStepAccelerations = True
+    if sc.model.frame == "beams":
+        ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse   # 232 coordinates, banded
+        ti.automaticStepSize = False   # constant step max_step_s (the adaptive implicit step is ~25x slower here)
     if s.method not in EXPLICIT:
         ti.newton.useModifiedNewton = True
         ti.generalizedAlpha.spectralRadius = 1.0   # no numerical damping (growth rates matter)
         # implicit runs are meant for frame="beams" (constraints); on the condensed model the
         # trapezoidal rule (ρ∞ = 1) converges to DOPRI5 with 2nd order (0.4 % at h = 1 ms, 0.3 s)
         ti.computeLoadsJacobian = 2
-        ti.generalizedAlpha.computeInitialAccelerations = True
+        # beams: the initial-acceleration solve of the near-massless beam nodes fails to factorize
+        # (EigenSparse) unless the start is an exact equilibrium; start from a = 0 instead
+        ti.generalizedAlpha.computeInitialAccelerations = sc.model.frame != "beams"
     return ss
 
 
@@ -156,6 +162,9 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
     if sc.model.frame == "condensed":
         x0 = initial_state(model, sc) if x0 is None else np.asarray(x0, float)
         model.set_initial_state(x0[:12], x0[12:24], x0[24:])
+    elif sc.manoeuvre.initial_state == "steady" and drive.u(0.0) > 0:
+        # beams: the static equilibrium at v_v(0) (quasi-steady), the yaw perturbation applied to the joints too
+        model.set_beams_initial_state(sc.manoeuvre.perturbation_yaw_rad * np.array([1.0, -1.0, 1.0, -1.0]))
     T = sc.manoeuvre.duration_s
     names = state_names()
 

@@ -1,0 +1,117 @@
+"""frame = "beams" (Exudyn ObjectBeamGeometricallyExact2D elements) usable for dynamics
+(issue 13 item 4): its linearized frequencies against the condensed model, and a short
+critical-braking run whose corner-yaw history matches the condensed model's.
+
+The beams carry a regularizing mass (ModelOptions.beam_mass_per_length_kg_m, 0.03 % of
+the magnets'), the implicit solver uses the sparse linear solver and the exact Jacobian of
+the user force (``MbsModel._ode2_jacobian``); the real-time factor is measured by
+benchmarks/bench_speed.py, not here.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import scipy.linalg as sl
+import exudyn as exu
+from exudyn.solver import ComputeODE2Eigenvalues
+
+from mtb_mbs.mbs.assembly import Drive, build_model
+from mtb_mbs.mbs.full_rhs import FullModel
+from mtb_mbs.mbs.linearize import quasi_steady_state
+from mtb_mbs.mbs.simulate import drive_from_scenario, run
+from mtb_mbs.model import core as mc
+from mtb_mbs.model.params import load_params
+from mtb_mbs.model.scenario import load_scenario
+from mtb_mbs.report.results import envelope
+from mtb_mbs.stability import velocity_sweep
+
+
+def test_beam_frame_frequencies_below_100_hz_match_the_condensed_model():
+    """Undamped frame modes, magnets attracted (flux frozen at the steady flux of the drive,
+    friction off, centred): Exudyn's constrained eigenvalue analysis of the beam frame
+    against eig(K_f + K_pad + K_mag, M) of the condensed model. Every mode below 100 Hz within
+    1 %; the pad-dominated modes (pad share of the strain energy > 0.4) within the 1.1 % that
+    the condensation's pad placement is known to overestimate them by
+    (geometry.frame_fe.pad_stiffness; the beam model carries the pads at the beam midpoint
+    node, with the local beam compliance)."""
+    p = load_params()
+    dr = Drive(v0_m_s=10.0, u_on_V=float(p.supply.u_B_V))
+    mb = build_model(p, dr, frame="beams", friction=False)
+    ss = exu.SimulationSettings()
+    f_beams, _ = ComputeODE2Eigenvalues(mb.mbs, ss, convert2Frequencies=True)
+    f_beams = np.sort(np.asarray(f_beams))
+    m = build_model(p, dr, friction=False)
+    phi = m.get_state(exu.ConfigurationType.Initial)[2]
+    np.testing.assert_array_equal(phi, mb.get_state(exu.ConfigurationType.Initial)[2])
+    K = m.K_total + mc.magnetic_lateral_stiffness(m.core, phi, dr.v(0.0))
+    K = 0.5 * (K + K.T)
+    w2, W = sl.eigh(K, m.M)
+    f_cond = np.sqrt(w2) / (2 * np.pi)
+    low = f_cond < 100.0
+    assert low.sum() >= 6
+    pad_share = np.array([(W[:, i] @ m.K_pad @ W[:, i]) / (W[:, i] @ K @ W[:, i]) for i in range(12)])
+    rel = np.abs(f_beams[:12] - f_cond) / f_cond
+    assert np.all(rel[low & (pad_share <= 0.4)] <= 0.01), rel
+    assert np.all(rel[low & (pad_share > 0.4)] <= 0.011), rel
+    # the next beam modes are local (far above the frame's): the 12 corner modes are all of them
+    assert f_beams[12] > 5 * f_cond.max()
+
+
+@pytest.mark.slow
+def test_short_critical_braking_run_matches_the_condensed_model():
+    """Critical braking from the velocity of the fastest growth (the condensed model's
+    linearization over the manoeuvre's range), 1.5 s, both frames started from their
+    quasi-steady state (beams: static equilibrium) with the same yaw rates (+,−,+,−) on the
+    magnets: the corner-yaw envelopes (0.2 s window) agree within 5 % once the start-up of the
+    beam nodes (rigid-body velocity only at the joints) has left the window (from 0.6 s;
+    measured ≤ 0.2 % from 0.55 s, 7 % at 0.4 s). The vibration grows in both."""
+    sc = load_scenario("critical_braking")
+    system = FullModel(sc.params).system()
+    v = np.linspace(sc.manoeuvre.initial_velocity_kmh, max(sc.manoeuvre.final_velocity_kmh, 1.0), 30) / 3.6
+    sw = velocity_sweep(system, v)
+    v_star = float(v[np.nanargmax(sw.crit_real)])
+    assert np.nanmax(sw.crit_real) > 0, "critical_braking has no unstable velocity"
+    man = dataclasses.replace(sc.manoeuvre, initial_velocity_kmh=v_star * 3.6, duration_s=1.5,
+                              current_shutdown_s=None, perturbation_yaw_rad=0.0)
+    sc1 = dataclasses.replace(sc, manoeuvre=man)
+    dr = drive_from_scenario(sc1)
+    w = 1e-2 * np.array([1.0, -1.0, 1.0, -1.0])
+    m1 = build_model(sc1.params, dr)
+    x0 = quasi_steady_state(m1, dr.v(0.0), dr.u(0.0))
+    x0[14:24:3] += w
+    r1 = run(sc1, progress=False, postprocess=False, model=m1, x0=x0)
+    sc2 = dataclasses.replace(sc1, model=dataclasses.replace(sc.model, frame="beams"),
+                              solver=dataclasses.replace(sc.solver, method="GeneralizedAlpha", max_step_s=1e-3),
+                              manoeuvre=dataclasses.replace(man, initial_state="rest"))
+    m2 = build_model(sc2.params, drive_from_scenario(sc2), frame="beams")
+    m2.set_beams_initial_state(None, w)
+    r2 = run(sc2, progress=False, postprocess=False, model=m2)
+    np.testing.assert_array_equal(r1.t, r2.t)
+    sel = (r1.t >= 0.6) & (r1.t <= r1.t[-1] - 0.2)   # the envelope window off both ends
+    for k in range(4):
+        e1 = envelope(r1.t, r1.q[:, 3 * k + 2], 0.2)[1][sel]
+        e2 = envelope(r2.t, r2.q[:, 3 * k + 2], 0.2)[1][sel]
+        assert np.abs(e2 - e1).max() <= 0.05 * e1.max(), (k, np.abs(e2 - e1).max() / e1.max())
+        assert e1[-1] > 1.2 * e1[0] and e2[-1] > 1.2 * e2[0]    # growing in both
+
+
+def test_beam_frame_static_equilibrium_is_the_quasi_steady_state():
+    """The beams' static equilibrium at the critical braking's initial velocity (friction
+    sliding at v_v, fluxes held) against the condensed model's quasi-steady state: lateral and
+    yaw deflections within 1 % (measured 0.1 %, 0.6 %); the longitudinal deflection under the
+    brake force within 4 % (measured 3.3 %: the condensation neglects the beam's local
+    compliance in series with the pad, geometry.frame_fe.pad_stiffness, the same approximation
+    that puts the pad modes ~1 % high). Closer to the instability the yaw pattern's static
+    stiffness softens (falling friction) and amplifies the difference (7 % at the fastest
+    growth), which the dynamics do not show (test above)."""
+    sc = load_scenario("critical_braking")
+    dr = drive_from_scenario(sc)
+    x0 = quasi_steady_state(build_model(sc.params, dr), dr.v(0.0), dr.u(0.0))
+    mb = build_model(sc.params, dr, frame="beams")
+    mb.set_beams_initial_state()
+    q = mb.get_state(exu.ConfigurationType.Initial)[0]
+    for c, tol in ((0, 0.04), (1, 0.01), (2, 0.01)):
+        ref = x0[c:12:3]
+        assert np.abs(q[c::3] - ref).max() <= tol * np.abs(ref).max(), (c, np.abs(q[c::3] - ref).max() / np.abs(ref).max())
