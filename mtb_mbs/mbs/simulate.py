@@ -123,9 +123,7 @@ def _settings(sc: Scenario, t0: float, t1: float) -> exu.SimulationSettings:
         # implicit runs are meant for frame="beams" (constraints); on the condensed model the
         # trapezoidal rule (ρ∞ = 1) converges to DOPRI5 with 2nd order (0.4 % at h = 1 ms, 0.3 s)
         ti.computeLoadsJacobian = 2
-        # beams: the initial-acceleration solve of the near-massless beam nodes fails to factorize
-        # (EigenSparse) unless the start is an exact equilibrium; start from a = 0 instead
-        ti.generalizedAlpha.computeInitialAccelerations = sc.model.frame != "beams"
+        ti.generalizedAlpha.computeInitialAccelerations = True
     return ss
 
 
@@ -279,6 +277,11 @@ def _integrate_exudyn(sc: Scenario, model: MbsModel, breaks, lim, names, bar):
             rec_x[:] = [x_start]
             rec_dx[:] = [f0]
             ss = _settings(sc, a, b)
+            if not model._contiguous and np.any(np.asarray(model.mbs.systemData.GetODE2Coordinates_t(
+                    configuration=exu.ConfigurationType.Initial)) != 0.0):
+                # beams started with velocities: the initial-acceleration solve does not factorize
+                # (EigenSparse, near-massless beam nodes); start from a = 0 (from rest it is needed)
+                ss.timeIntegration.generalizedAlpha.computeInitialAccelerations = False
             w0 = time.perf_counter()
             try:
                 ok = model.mbs.SolveDynamic(ss, solverType=solver)
