@@ -37,6 +37,24 @@ def _random_state(rng, m):
     return q, qd, phi
 
 
+def _assert_matches_differences(core, J, q, qd, phi, v, u):
+    """J against 8th-order central differences of evaluate_rates, row by row to 1e-9 of the
+    row's largest entry; steps ~1e-2 of the scale on which each input acts (gap: mm, sliding:
+    m/s, flux: 1e-2 Wb)."""
+    m = q.shape[0]
+    x0 = np.concatenate([q.ravel(), qd.ravel(), phi, [v, u]])
+    h = np.concatenate([np.full(3 * m, 1e-5), np.full(3 * m, 1e-2), np.full(m, 1e-4), [1e-2, 1.0]])
+
+    def F(x):
+        Qx, px = mc.evaluate_rates(core, x[:3 * m].reshape(m, 3), x[3 * m:6 * m].reshape(m, 3), x[6 * m:7 * m],
+                                   x[7 * m], x[7 * m + 1])
+        return np.concatenate([Qx.ravel(), px])
+
+    Jfd = np.column_stack([d8(F, x0, np.eye(x0.size)[k], h[k]) for k in range(x0.size)])
+    row_scale = np.abs(Jfd).max(axis=1, keepdims=True) + 1e-300
+    np.testing.assert_array_less(np.abs(J - Jfd) / row_scale, 1e-9)
+
+
 @pytest.mark.parametrize("kinematics", mc.KINEMATICS)
 @pytest.mark.parametrize("circuit", mc.CIRCUITS)
 @pytest.mark.parametrize("friction", ["lateral", "x-only", "off"])
@@ -54,18 +72,7 @@ def test_core_jacobian_equals_high_order_differences(params, kinematics, circuit
     Q0, phidot0 = mc.evaluate_rates(core, q, qd, phi, v, u)
     np.testing.assert_array_equal(Q, Q0)          # the same kernels: bit-identical rates
     np.testing.assert_array_equal(phidot, phidot0)
-    x0 = np.concatenate([q.ravel(), qd.ravel(), phi, [v, u]])
-    # steps ~1e-2 of the scale on which each input acts (gap: mm, sliding: m/s, flux: 1e-2 Wb)
-    h = np.concatenate([np.full(3 * m, 1e-5), np.full(3 * m, 1e-2), np.full(m, 1e-4), [1e-2, 1.0]])
-
-    def F(x):
-        Qx, px = mc.evaluate_rates(core, x[:3 * m].reshape(m, 3), x[3 * m:6 * m].reshape(m, 3), x[6 * m:7 * m],
-                                   x[7 * m], x[7 * m + 1])
-        return np.concatenate([Qx.ravel(), px])
-
-    Jfd = np.column_stack([d8(F, x0, np.eye(x0.size)[k], h[k]) for k in range(x0.size)])
-    row_scale = np.abs(Jfd).max(axis=1, keepdims=True) + 1e-300
-    np.testing.assert_array_less(np.abs(J - Jfd) / row_scale, 1e-9)
+    _assert_matches_differences(core, J, q, qd, phi, v, u)
     # structure: Q does not depend on u_B; with friction off nothing depends on the velocities
     assert np.all(J[:3 * m, -1] == 0.0)
     if friction == "off":
@@ -109,14 +116,4 @@ def test_core_jacobian_with_contact_options(kinematics, friction, options):
     q, qd, phi = _random_state(rng, m)
     v, u = 2.0 + rng.random(), 110.0
     Q, phidot, J = mc.rates_and_jacobian(core, q, qd, phi, v, u)
-    x0 = np.concatenate([q.ravel(), qd.ravel(), phi, [v, u]])
-    h = np.concatenate([np.full(3 * m, 1e-5), np.full(3 * m, 1e-2), np.full(m, 1e-4), [1e-2, 1.0]])
-
-    def F(x):
-        Qx, px = mc.evaluate_rates(core, x[:3 * m].reshape(m, 3), x[3 * m:6 * m].reshape(m, 3), x[6 * m:7 * m],
-                                   x[7 * m], x[7 * m + 1])
-        return np.concatenate([Qx.ravel(), px])
-
-    Jfd = np.column_stack([d8(F, x0, np.eye(x0.size)[k], h[k]) for k in range(x0.size)])
-    row_scale = np.abs(Jfd).max(axis=1, keepdims=True) + 1e-300
-    np.testing.assert_array_less(np.abs(J - Jfd) / row_scale, 1e-9)
+    _assert_matches_differences(core, J, q, qd, phi, v, u)
