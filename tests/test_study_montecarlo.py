@@ -380,3 +380,75 @@ def test_correlations_must_form_a_correlation_matrix(tmp_path):
     """
     with pytest.raises(ParameterError, match="positive definite"):
         S.load_study(write(tmp_path, body))
+
+
+def test_conditional_probabilities_of_a_choice_parameter_add_up(tmp_path):
+    path = write(tmp_path, MC.replace("N_SAMPLES", "10"))
+    res = S.run_study(S.load_study(path), tmp_path / "out", progress=False, plots=False)
+    for d in res.montecarlo["designs"]:
+        cond = [c for c in d["conditional"] if c["key"] == "supply.u_B_V"]
+        assert [c["value"] for c in cond] == [100.0, 110.0]
+        assert sum(c["n"] for c in cond) == d["n"]
+        assert sum(c["n_unstable"] for c in cond) == d["probability"][0]["n_unstable"]
+        # the total probability is the mixture of the conditional ones
+        p = sum(c["n"] / d["n"] * c["p_unstable"] for c in cond if c["n"])
+        assert p == pytest.approx(d["probability"][0]["p_unstable"])
+    assert (tmp_path / "out" / "conditional.csv").read_text().startswith("design,key,value,n,n_unstable")
+
+
+def test_simulation_per_sample_gives_the_share_of_growing_vibrations(tmp_path):
+    scn = write(tmp_path, """
+        [manoeuvre]
+        initial_velocity_kmh = 20.0
+        deceleration_m_s2 = 0.0
+        duration_s = 0.3
+        [solver]
+        max_step_s = 1.5e-3
+        rtol = 1e-5
+    """, name="short.toml")
+    path = write(tmp_path, f"""
+        [study]
+        model = "minimal"
+        velocities_kmh = [20.0]
+        simulate = "{scn.name}"
+        [sample]
+        n = 2
+        seed = 4
+        [sample.dist]
+        damping.modal_damping_ratio = {{dist = "uniform", low = 0.015, high = 0.03}}
+    """)
+    res = S.run_study(S.load_study(path), tmp_path / "out", progress=False, plots=False)
+    d = res.montecarlo["designs"][0]
+    assert d["probability"][0]["n_unstable"] == 0          # well damped: linearly stable at 20 km/h
+    assert d["simulation"]["n"] == 2 and d["simulation"]["n_growing"] == 0
+    assert d["simulation"]["ci_high"] < 1.0
+
+
+def test_growth_exponent_integrates_the_positive_growth_rate_exactly():
+    """σ(v) = 1 − |v − 10 km/h| / 5 km/h (1/s) on a grid through its zeros: a triangle of
+    height 1 1/s and base 10 km/h, ∫σ⁺ dv = 0.5 · 10/3.6 m/s; Λ = that / a."""
+    v = np.linspace(0.0, 20.0, 41)
+    sigma = 1.0 - np.abs(v - 10.0) / 5.0
+    assert P.growth_exponent(v, sigma, 1.5) == pytest.approx(0.5 * 10.0 / 3.6 / 1.5, rel=1e-12)
+    # zeros between grid points: the positive part is still integrated exactly (linear pieces)
+    v2 = np.array([0.0, 3.0, 7.7, 12.4, 17.1, 20.0])
+    s2 = np.interp(v2, v, sigma)
+    exact = 0.0
+    for a, b in zip(v2[:-1], v2[1:]):
+        x = np.linspace(a, b, 200001)
+        exact += np.trapezoid(np.maximum(np.interp(x, v2, s2), 0.0), x / 3.6)
+    assert P.growth_exponent(v2, s2, 2.0) == pytest.approx(exact / 2.0, rel=1e-6)
+    assert P.growth_exponent(v, -np.ones_like(v), 1.0) == 0.0
+
+
+def test_growing_samples_are_a_subset_of_the_unstable_ones(tmp_path):
+    text = MC.replace("N_SAMPLES", "10").replace("seed = 11", "seed = 11\n    deceleration_m_s2 = 1.5\n    growth_factor = 20.0")
+    res = S.run_study(S.load_study(write(tmp_path, text)), tmp_path / "out", progress=False, plots=False)
+    for d in res.montecarlo["designs"]:
+        g = d["growth"]
+        assert g["deceleration_m_s2"] == 1.5 and g["n"] == d["n"]
+        assert g["n_growing"] <= d["probability"][0]["n_unstable"]
+    rs = [r for r in res.variants if r["design"] == "ref" and r["status"] == "ok"]
+    lam = [P.growth_exponent(r["v_kmh"], r["max_real"], 1.5) for r in rs]
+    assert res.montecarlo["designs"][0]["growth"]["n_growing"] == sum(x > np.log(20.0) for x in lam)
+    assert any(x > 0 for x in lam)

@@ -9,6 +9,8 @@ the output interval) and every output row is evaluated once more with
 """
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import time
 from dataclasses import dataclass, field
@@ -18,16 +20,20 @@ import exudyn as exu
 from scipy.interpolate import CubicHermiteSpline
 
 from mtb_mbs.model import core as mc
+from mtb_mbs.output.interrupts import interrupt_requested, interrupts_deferred
 from mtb_mbs.mbs.assembly import Drive, MbsModel, build_model
 from mtb_mbs.model.scenario import COMPILED, EXPLICIT, Scenario, load_scenario
 
 _CUR = exu.ConfigurationType.Current
 CORNER_NAMES = ("1", "2", "3", "4")
+
 COORD_NAMES = ("x", "y", "psi")
 
 
 class SimulationDiverged(RuntimeError):
-    """The time integration diverged (NaN/inf, blow-up or step-size collapse)."""
+    """The time integration diverged (NaN/inf, blow-up or step-size collapse); CLI exit code 3."""
+
+    exit_code = 3
 
     def __init__(self, t: float, state_name: str, value: float, reason: str):
         self.t, self.state_name, self.value, self.reason = t, state_name, value, reason
@@ -85,6 +91,7 @@ class SimulationResult:
     n_eval: int
     rows: dict = field(default_factory=dict)   # timeseries (architecture.md keys)
     t_steps: np.ndarray = field(default_factory=lambda: np.zeros(0))   # accepted solver steps (s)
+    solver_messages: list = field(default_factory=list)   # what the solver printed, one line each
 
     @property
     def real_time_factor(self) -> float:
@@ -109,6 +116,9 @@ def _settings(sc: Scenario, t0: float, t1: float) -> exu.SimulationSettings:
     ti.initialStepSize = min(1e-4, h_max)
     # end-of-step derivatives (post-step q̈, φ̇) must belong to the accepted state: Hermite output
     ti.explicit.computeEndOfStepAccelerations = True
+    if sc.model.frame == "beams":
+        ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse   # 232 coordinates, banded
+        ti.automaticStepSize = False   # constant step max_step_s (the adaptive implicit step is ~25x slower here)
     if s.method not in EXPLICIT:
         ti.newton.useModifiedNewton = True
         ti.generalizedAlpha.spectralRadius = 1.0   # no numerical damping (growth rates matter)
@@ -152,6 +162,9 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
     if sc.model.frame == "condensed":
         x0 = initial_state(model, sc) if x0 is None else np.asarray(x0, float)
         model.set_initial_state(x0[:12], x0[12:24], x0[24:])
+    elif sc.manoeuvre.initial_state == "steady" and drive.u(0.0) > 0:
+        # beams: the static equilibrium at v_v(0) (quasi-steady), the yaw perturbation applied to the joints too
+        model.set_beams_initial_state(sc.manoeuvre.perturbation_yaw_rad * np.array([1.0, -1.0, 1.0, -1.0]))
     T = sc.manoeuvre.duration_s
     names = state_names()
 
@@ -166,9 +179,14 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
                    bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]")
     breaks = _breaks(sc, drive, T) if model._contiguous else [0.0, T]   # beams: one segment (full state not re-set)
     model.n_eval = 0
+    solver_out = io.StringIO()
     try:
         integrate = _integrate_rodas if compiled else _integrate_exudyn
-        segments, wall_solve = integrate(sc, model, breaks, lim, names, bar)
+        # Ctrl-C / SIGTERM stop the solver cleanly (interrupts_deferred: a KeyboardInterrupt inside
+        # an Exudyn user function would read as a solver failure); Exudyn prints warnings and
+        # failure banners through sys.stdout: kept out of the command's output (solver_messages)
+        with interrupts_deferred(), contextlib.redirect_stdout(solver_out):
+            segments, wall_solve = integrate(sc, model, breaks, lim, names, bar)
         if bar is not None:
             bar.update(max(0.0, T - bar.n))
     finally:
@@ -188,6 +206,7 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
     res = SimulationResult(scenario=sc, model=model, t=t_out, q=X[:, :12], qd=X[:, 12:24], phi=X[:, 24:],
                            wall_solve_s=wall_solve, wall_total_s=0.0, n_steps=n_steps, n_eval=model.n_eval,
                            t_steps=np.concatenate([sg[0] for sg in segments]) if segments else np.zeros(0))
+    res.solver_messages = solver_messages(solver_out.getvalue())
     if postprocess:
         res.rows = timeseries(model, res.t, res.q, res.qd, res.phi)
     res.wall_total_s = time.perf_counter() - wall0
@@ -210,6 +229,8 @@ def _integrate_exudyn(sc: Scenario, model: MbsModel, breaks, lim, names, bar):
     h_min = sc.solver.min_step_s
 
     def post_step(mbs, t):
+        if interrupt_requested():        # Ctrl-C / SIGTERM: stop the solver cleanly
+            return False
         sd = mbs.systemData
         q = np.asarray(sd.GetODE2Coordinates(configuration=_CUR))[model.idx2]
         qd = np.asarray(sd.GetODE2Coordinates_t(configuration=_CUR))[model.idx2]
@@ -258,6 +279,11 @@ def _integrate_exudyn(sc: Scenario, model: MbsModel, breaks, lim, names, bar):
             rec_x[:] = [x_start]
             rec_dx[:] = [f0]
             ss = _settings(sc, a, b)
+            if not model._contiguous and np.any(np.asarray(model.mbs.systemData.GetODE2Coordinates_t(
+                    configuration=exu.ConfigurationType.Initial)) != 0.0):
+                # beams started with velocities: the initial-acceleration solve does not factorize
+                # (EigenSparse, near-massless beam nodes); start from a = 0 (from rest it is needed)
+                ss.timeIntegration.generalizedAlpha.computeInitialAccelerations = False
             w0 = time.perf_counter()
             try:
                 ok = model.mbs.SolveDynamic(ss, solverType=solver)
@@ -308,6 +334,8 @@ def _integrate_rodas(sc: Scenario, model: MbsModel, breaks, lim, names, bar):
         ts, xs, fs = [np.array([a])], [x[None, :].copy()], [f[None, :].copy()]
         t = a
         while t < b:
+            if interrupt_requested():    # Ctrl-C / SIGTERM between chunks
+                return segments, wall_solve
             t_stop = min(b, t + 0.02 * T)
             if b - t_stop < 1e-9 * max(1.0, b):
                 t_stop = b
@@ -338,6 +366,19 @@ def _integrate_rodas(sc: Scenario, model: MbsModel, breaks, lim, names, bar):
             _progress(bar, t, T)
         segments.append((np.concatenate(ts), np.concatenate(xs), np.concatenate(fs)))
     return segments, wall_solve
+
+
+#: Exudyn's note that Python user functions allocate memory in every step: inherent to the
+#: user-function loads of this model, not actionable
+_KNOWN_NOISE = ("detected large amount",)
+
+
+def solver_messages(text: str) -> list[str]:
+    """The solver's console output of a run as one-line messages (known noise dropped)."""
+    from mtb_mbs.output.native import native_messages
+
+    kept = "\n".join(ln for ln in text.splitlines() if not any(k in ln for k in _KNOWN_NOISE))
+    return native_messages(kept)
 
 
 def timeseries(model: MbsModel, t, q, qd, phi) -> dict:

@@ -15,6 +15,17 @@ failed samples are counted, n_failed, and left out):
     z = Φ⁻¹(1 − α/2) (Wilson 1927; Agresti & Coull 1998: close to nominal coverage);
   - Clopper–Pearson (exact):  [B(α/2; k, n − k + 1), B(1 − α/2; k + 1, n − k)],
     B the beta quantile (coverage ≥ 1 − α, conservative).
+* **Growth along the braking** (optional, ``deceleration_m_s2`` = a): a braking
+  at constant deceleration passes the velocities at dv/dt = −a, so a linear
+  mode grows by exp(Λ) with the growth exponent
+  Λ = ∫ max(0, max Re λ(v)) dv / a  (v in m/s; max Re λ linear between the
+  grid velocities, its positive part integrated exactly). A sample "grows" when
+  exp(Λ) > ``growth_factor`` G (default 100: from a disturbance level to a
+  vibration 100 times larger); P(Λ > ln G) with its interval. Linear instability
+  is necessary for growing vibrations, not sufficient: a short unstable window
+  crossed quickly lets the amplitude grow little.
+* With a time simulation per sample (``simulate``): the share of samples whose
+  simulated vibrations grow, with its interval (``simulation``).
 * **Hopf points** of the critical pair along the braking (descending velocity):
   "loss" = onset of instability, "regain" = its end; their velocities and
   frequencies as quantiles and histograms. **Critical frequency** of an
@@ -28,6 +39,10 @@ failed samples are counted, n_failed, and left out):
   its values) and corrected for the bias (B − 1)/(n − 1) that the estimator
   has for an X without influence: S₁ = (η² − b)/(1 − b), η² the binned
   correlation ratio, b = (B − 1)/(n − 1).
+* **Conditional probability** for each value of a choice parameter (e.g. weld
+  formations yes/no): P(unstable | value) with its interval, so that another
+  frequency p(value) than the sampled one re-weights the result,
+  P = Σ p(value) P(unstable | value).
 * **Design comparison**: designs share the samples (common random numbers),
   so the difference of two probabilities is a paired difference; its interval
   is Newcombe's square-and-add interval for paired proportions (Newcombe
@@ -158,6 +173,25 @@ def first_order_index(x, y, categorical: bool = False) -> float | None:
 # summary
 
 
+def growth_exponent(v_kmh, re, deceleration_m_s2: float) -> float:
+    """Λ = ∫ max(0, re(v)) dv / a over the grid (re linear between the velocities; module docstring)."""
+    v = np.asarray(v_kmh, float) / 3.6
+    r = np.asarray(re, float)
+    order = np.argsort(v)
+    v, r = v[order], r[order]
+    total = 0.0
+    for j in range(len(v) - 1):
+        a, b, h = r[j], r[j + 1], v[j + 1] - v[j]
+        if not (np.isfinite(a) and np.isfinite(b)):
+            continue
+        if a >= 0 and b >= 0:
+            total += 0.5 * (a + b) * h
+        elif a > 0 or b > 0:                     # one sign change: the positive triangle
+            pos = max(a, b)
+            total += 0.5 * pos * pos / (abs(a) + abs(b)) * h
+    return float(total / deceleration_m_s2)
+
+
 def band_edges(study: Study) -> list[float]:
     """The study's band edges (km/h), else the default edges inside its velocity range."""
     if study.sample is not None and study.sample.bands_kmh:
@@ -216,6 +250,35 @@ def montecarlo_summary(study: Study, results: list[dict]) -> dict:
 
         probs = [prob(overall.sum(), "all", edges[0], edges[-1])]
         probs += [prob(flags[:, j].sum(), f"{a:g}-{b:g}", a, b) for j, (a, b) in enumerate(bands)]
+        # P(unstable) given each value of a choice parameter (re-weighting for other frequencies:
+        # P = sum_v p(v) P(unstable | v))
+        cond = []
+        for dist in spec.dists:
+            if dist.continuous:
+                continue
+            for val in dist.values:
+                sel = np.array([r["sampled"][dist.key] == val for r in ok], bool)
+                k, m = int(overall[sel].sum()), int(sel.sum())
+                lo, hi = binomial_interval(k, m, conf, method)
+                cond.append({"key": dist.key, "value": val, "n": m, "n_unstable": k,
+                             "p_unstable": float(k / m) if m else None, "ci_low": lo, "ci_high": hi})
+        growth = None
+        if spec.deceleration_m_s2:
+            lam = np.array([growth_exponent(r["v_kmh"], [np.nan if x is None else x for x in r["max_real"]],
+                                            spec.deceleration_m_s2) for r in ok])
+            k = int(np.sum(lam > math.log(spec.growth_factor)))
+            lo, hi = binomial_interval(k, n, conf, method)
+            growth = {"deceleration_m_s2": spec.deceleration_m_s2, "growth_factor": spec.growth_factor,
+                      "n": n, "n_growing": k, "p_growing": float(k / n) if n else None,
+                      "ci_low": lo, "ci_high": hi,
+                      "growth_exponent_of_unstable": _quantiles(lam[overall])}
+        sims = [r["simulation"].get("vibrations_grow") for r in ok if isinstance(r.get("simulation"), dict)]
+        sims = [bool(g) for g in sims if g is not None]
+        sim = None
+        if sims:                       # the time simulations' verdict (vibrations that grow)
+            lo, hi = binomial_interval(sum(sims), len(sims), conf, method)
+            sim = {"n": len(sims), "n_growing": sum(sims), "p_growing": sum(sims) / len(sims),
+                   "ci_low": lo, "ci_high": hi}
         hopf = [(r["sample"], h) for r in ok for h in r.get("hopf", [])]
         unstable = [r for r, u in zip(ok, overall) if u]
         y = np.array([r["max_real_overall"] for r in ok], float)
@@ -229,6 +292,9 @@ def montecarlo_summary(study: Study, results: list[dict]) -> dict:
             "design": name, "overrides": ov, "n": n, "n_failed": len(rs) - n,
             "failed": [r["name"] for r in rs if r.get("status") != "ok"],
             "probability": probs,
+            "conditional": cond,
+            "simulation": sim,
+            "growth": growth,
             "hopf_onset_v_kmh": _quantiles([h["v_kmh"] for _, h in hopf if h["kind"] == "loss"]),
             "hopf_end_v_kmh": _quantiles([h["v_kmh"] for _, h in hopf if h["kind"] == "regain"]),
             "hopf_onset_freq_hz": _quantiles([h["freq_hz"] for _, h in hopf if h["kind"] == "loss"]),
@@ -279,7 +345,8 @@ def caption(study: Study, width: int = 150) -> str:
 
 
 def write_montecarlo(res, mc: dict, *, plots: bool = True, progress: bool = False) -> list[Path]:
-    """probability.csv, hopf_points.csv, sensitivity.csv, comparison.csv (designs > 1),
+    """probability.csv, hopf_points.csv, sensitivity.csv, conditional.csv (choice parameters),
+    comparison.csv (designs > 1),
     montecarlo.json and the PNGs (probability_by_band, hopf_distribution, sensitivity,
     max_real_distribution) in the study's results directory."""
     from tqdm import tqdm
@@ -291,11 +358,14 @@ def write_montecarlo(res, mc: dict, *, plots: bool = True, progress: bool = Fals
     prob = [{"design": d["design"], **p} for d in mc["designs"] for p in d["probability"]]
     hopf = [{"design": d["design"], **h} for d in mc["designs"] for h in d["hopf_points"]]
     sens = [{"design": d["design"], **s} for d in mc["designs"] for s in d["sensitivity"]]
+    cond = [{"design": d["design"], **c} for d in mc["designs"] for c in d["conditional"]]
     jobs = [("probability.csv", lambda: atomic_write_text(out / "probability.csv", _csv(prob))),
             ("hopf_points.csv", lambda: atomic_write_text(
                 out / "hopf_points.csv",
                 _csv(hopf) if hopf else "design,sample,kind,v_kmh,freq_hz\n")),
             ("sensitivity.csv", lambda: atomic_write_text(out / "sensitivity.csv", _csv(sens)))]
+    if cond:
+        jobs.append(("conditional.csv", lambda: atomic_write_text(out / "conditional.csv", _csv(cond))))
     if mc["comparison"]:
         jobs.append(("comparison.csv", lambda: atomic_write_text(out / "comparison.csv",
                                                                  _csv(mc["comparison"]))))

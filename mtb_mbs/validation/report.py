@@ -4,11 +4,10 @@ overlays (atomic writes).
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
+from mtb_mbs.output.atomic import atomic_write_bytes
 from mtb_mbs.validation.cases import HOPF_VARIANTS
 from mtb_mbs.validation.chain import ChainResult
 from mtb_mbs.validation.runner import ValidationReport
@@ -41,25 +40,22 @@ def format_chain(c: ChainResult) -> str:
     return "\n".join(lines)
 
 
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+def case_footer(name: str, overrides=(), options=()) -> str:
+    """Footer of a validation figure: the case and every override and model option it ran with."""
+    ov = ", ".join(f"{k} = {v}" for k, v in overrides) or "none (reference brake)"
+    op = ", ".join(f"{k} = {v}" for k, v in options)
+    return f"validation case {name}; overrides: {ov}" + (f"; model options: {op}" if op else "")
 
 
-def _save_fig(fig, path: Path) -> None:
+def _save_fig(fig, path: Path, footer: str = "") -> None:
     import io
 
+    if footer:
+        fig.text(0.005, 0.004, footer, fontsize=6.5, color="0.25", ha="left", va="bottom")
+        fig.tight_layout(rect=(0, 0.03, 1, 1))
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
-    _atomic_write_bytes(path, buf.getvalue())
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def write_report(rep: ValidationReport, outdir) -> Path:
@@ -70,6 +66,7 @@ def write_report(rep: ValidationReport, outdir) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     figs = []
     for d in rep.cases:
+        footer = case_footer(d.name, d.overrides, d.options)
         slug = d.name.replace(" ", "_").replace("%", "pct").replace(",", "").replace(".", "p")
         if d.time:
             fig = Figure(figsize=(9, 3.2 * len(d.time)))
@@ -84,7 +81,7 @@ def write_report(rep: ValidationReport, outdir) -> Path:
                 ax.set_xlabel("t [s]"); ax.set_ylabel("|difference| [rad]")
             fig.tight_layout()
             name = f"time_{slug}.png"
-            _save_fig(fig, out / name)
+            _save_fig(fig, out / name, footer)
             figs.append((f"Time histories, {d.name}", name))
         if d.eig:
             fig = Figure(figsize=(6, 4.5))
@@ -97,7 +94,7 @@ def write_report(rep: ValidationReport, outdir) -> Path:
             ax.legend(fontsize=6, ncol=2)
             fig.tight_layout()
             name = f"eig_{slug}.png"
-            _save_fig(fig, out / name)
+            _save_fig(fig, out / name, footer)
             figs.append((f"Eigenvalues, {d.name}", name))
         if d.sweep:
             fig = Figure(figsize=(6, 3.5))
@@ -108,7 +105,7 @@ def write_report(rep: ValidationReport, outdir) -> Path:
             ax.set_xlabel("v [km/h]"); ax.set_ylabel("max Re λ [1/s]"); ax.set_title(d.name); ax.legend()
             fig.tight_layout()
             name = f"sweep_{slug}.png"
-            _save_fig(fig, out / name)
+            _save_fig(fig, out / name, footer)
             figs.append((f"max Re λ over velocity, {d.name}", name))
     for c in rep.chains:
         fig = Figure(figsize=(7, 4))
@@ -121,7 +118,7 @@ def write_report(rep: ValidationReport, outdir) -> Path:
         ax.set_title(f"brake frame model → full model ({c.variant})"); ax.legend(fontsize=7)
         fig.tight_layout()
         name = f"chain_{c.variant.replace(' ', '_').replace('%', 'pct').replace('.', 'p')}.png"
-        _save_fig(fig, out / name)
+        _save_fig(fig, out / name, f"validation chain {c.variant}; overrides: {c.overrides or 'none (reference brake)'}")
         figs.append((f"max Re λ over velocity, brake frame model → full model, {c.variant}", name))
     if rep.cycle:
         fig = Figure(figsize=(8, 3.5))
@@ -135,12 +132,13 @@ def write_report(rep: ValidationReport, outdir) -> Path:
         ax.set_xlabel("t [s]"); ax.set_ylabel("yaw amplitude of corner 1 per 0.1 s [mrad]")
         ax.set_title(f"post-critical motion at {rep.cycle['v_kmh']:g} km/h"); ax.legend(fontsize=7)
         fig.tight_layout()
-        _save_fig(fig, out / "limit_cycle.png")
+        _save_fig(fig, out / "limit_cycle.png", f"post-critical runs at {rep.cycle['v_kmh']:g} km/h; overrides: "
+                  f"{rep.cycle.get('overrides') or 'none (reference brake)'}; lateral friction off")
         figs.append(("Post-critical yaw of corner 1", "limit_cycle.png"))
     md = [render_markdown(rep), "", "## Figures", ""]
     md += [f"### {title}\n\n![{title}]({name})\n" for title, name in figs]
-    _atomic_write_bytes(out / "report.md", "\n".join(md).encode())
-    _atomic_write_bytes(out / "validation.json", json.dumps(rep.as_dict(), indent=2, default=_json).encode())
+    atomic_write_bytes(out / "report.md", "\n".join(md).encode())
+    atomic_write_bytes(out / "validation.json", json.dumps(rep.as_dict(), indent=2, default=_json).encode())
     return out / "report.md"
 
 

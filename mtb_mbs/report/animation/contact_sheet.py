@@ -246,12 +246,18 @@ def contact_sheet(results_dir, out_png=None, t0=None, t1=None, scale=None, n_fra
     else:
         legend = f"element colour: stick (green) if |v_rel| < {crange[1]:.3g} m/s, slip (red)"
     what = "vibration about the window mean" if amplify == "vibration" else "displacement"
-    fig.suptitle(f"{res.path.name}: {what} amplified x{scale:.3g}; {legend}", fontsize=10)
+    fig.suptitle(f"{what} amplified x{scale:.3g}; {legend}", fontsize=10)
+    fig.text(0.005, 0.004, res.label, fontsize=6.5, color="0.25", ha="left", va="bottom")
     if color_by == "normal_force" and crange[1] > 0:
         from matplotlib import colormaps
         from matplotlib.cm import ScalarMappable
         from matplotlib.colors import Normalize
         sm = ScalarMappable(norm=Normalize(0.0, crange[1]), cmap=colormaps["plasma"])
         fig.colorbar(sm, ax=list(axes[:n_frames]), fraction=0.02, pad=0.01, label="F_N (N)")
-    fig.savefig(out, dpi=dpi)
-    return out
+    import io
+
+    from mtb_mbs.output import write_output_file
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return write_output_file(out, buf.getvalue(), what="contact sheet")
