@@ -112,13 +112,14 @@ import numpy as np
 from mtb_mbs.model.scenario import load_scenario
 from mtb_mbs.mbs.assembly import Drive, build_model
 from mtb_mbs.mbs.full_rhs import FullModel
+from mtb_mbs.mbs.full_system import FullSystem
 from mtb_mbs.mbs import linearize as lin
 from mtb_mbs.stability import find_hopf_points, velocity_grid_kmh, velocity_sweep
 sc = load_scenario({name!r})
 p = sc.params
 u = float(p.supply.u_B_V)
 v = velocity_grid_kmh(150.0, 0.5, {n!r}) / 3.6
-system = FullModel(p).system(u)
+system = FullSystem.from_model(FullModel(p), u)
 velocity_sweep(system, v[:3])                       # warm-up (compilation)
 t0 = time.perf_counter()
 sw = velocity_sweep(system, v)

@@ -19,6 +19,8 @@ from exudyn.solver import ComputeODE2Eigenvalues
 
 from mtb_mbs.mbs.assembly import Drive, build_model
 from mtb_mbs.mbs.full_rhs import FullModel
+from mtb_mbs.mbs.full_system import FullSystem
+from mtb_mbs.model.disturbance import Disturbance
 from mtb_mbs.mbs.linearize import quasi_steady_state
 from mtb_mbs.mbs.simulate import drive_from_scenario, run
 from mtb_mbs.model import core as mc
@@ -63,12 +65,15 @@ def test_beam_frame_frequencies_below_100_hz_match_the_condensed_model():
 def test_short_critical_braking_run_matches_the_condensed_model():
     """Critical braking from the velocity of the fastest growth (the condensed model's
     linearization over the manoeuvre's range), 1.5 s, both frames started from their
-    quasi-steady state (beams: static equilibrium) with the same yaw rates (+,−,+,−) on the
+    quasi-steady state (beams: static equilibrium) with the same yaw rates (+,+,−,−) on the
     magnets: the corner-yaw envelopes (0.2 s window) agree within 5 % once the start-up of the
     beam nodes (rigid-body velocity only at the joints) has left the window (from 0.6 s;
     measured ≤ 0.2 % from 0.55 s, 7 % at 0.4 s). The vibration grows in both."""
     sc = load_scenario("critical_braking")
-    system = FullModel(sc.params).system()
+    # the two frames' own dynamics: without the scenario's disturbance (its forced response of ~2e-5 rad
+    # is of the order of the kicked free vibration compared here)
+    sc = dataclasses.replace(sc, excitation=Disturbance())
+    system = FullSystem.from_model(FullModel(sc.params))
     v = np.linspace(sc.manoeuvre.initial_velocity_kmh, max(sc.manoeuvre.final_velocity_kmh, 1.0), 30) / 3.6
     sw = velocity_sweep(system, v)
     v_star = float(v[np.nanargmax(sw.crit_real)])
@@ -77,7 +82,7 @@ def test_short_critical_braking_run_matches_the_condensed_model():
                               current_shutdown_s=None, perturbation_yaw_rad=0.0)
     sc1 = dataclasses.replace(sc, manoeuvre=man)
     dr = drive_from_scenario(sc1)
-    w = 1e-2 * np.array([1.0, -1.0, 1.0, -1.0])
+    w = 1e-2 * np.array([1.0, 1.0, -1.0, -1.0])   # the corner-yaw mode's pattern (A-S: ψ1 = ψ2 = −ψ3 = −ψ4)
     m1 = build_model(sc1.params, dr)
     x0 = quasi_steady_state(m1, dr.v(0.0), dr.u(0.0))
     x0[14:24:3] += w

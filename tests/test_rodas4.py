@@ -21,7 +21,7 @@ import scipy.linalg as sl
 from scipy.optimize import brentq
 
 from mtb_mbs.mbs import rosenbrock as ros
-from mtb_mbs.mbs.full_rhs import FullModel, full_fun
+from mtb_mbs.mbs.full_rhs import FullModel, full_fun, full_jac
 from mtb_mbs.mbs.full_system import FullSystem
 from mtb_mbs.mbs.simulate import run
 from mtb_mbs.model.params import load_params
@@ -106,9 +106,7 @@ def test_fixed_step_error_falls_with_h4_on_the_linear_full_model():
 # ---------------------------------------------------------------- critical braking
 @pytest.fixture(scope="module")
 def critical_runs():
-    # the braking with growth from the initial perturbation alone (no [excitation]: RODAS4 does not
-    # apply the disturbance yet): the literature's reduced assumptions
-    sc = load_scenario("reduced_assumptions_braking")
+    sc = load_scenario("critical_braking")   # incl. its [excitation] disturbance
     ref = run(sc, progress=False, postprocess=False)
     fast = run(dataclasses.replace(sc, solver=dataclasses.replace(sc.solver, **FAST)), progress=False,
                postprocess=False)
@@ -132,8 +130,8 @@ def test_critical_braking_corner_yaw_amplitude_matches_the_default_within_1_perc
     assert err <= 0.01, err
     assert e_ref.max() > 3 * e_ref[trim]   # the vibration grows: the comparison can fail
     assert np.abs(fast.phi - ref.phi).max() <= 1e-3 * np.abs(ref.phi).max()
-    # and RODAS4 takes far fewer steps than the stability-bound DOPRI5
-    assert fast.n_steps < 0.9 * ref.n_steps
+    # (the step counts are not compared: with the scenario's disturbance, 64 lines up to 60 Hz, the
+    # steps of both methods are set by resolving the forcing; speed: benchmarks/bench_speed.py)
 
 
 def _critical_pair(ev, near):
@@ -203,3 +201,31 @@ def test_rodas4_rejects_what_it_cannot_integrate(tmp_path):
     fm.core = dataclasses.replace(fm.core, law=TabulatedLaw((0.0, 1.0), (0.2, 0.1)))
     with pytest.raises(ValueError, match="closed-form law"):
         fm.kernel_args(1.0, 0.0, 110.0)
+
+
+def test_compiled_disturbance_equals_the_scenario_moments():
+    """The compiled right-hand side adds the [excitation] yaw moments M_k(t)/I to the ψ accelerations
+    (model.disturbance, the same multisine the Exudyn user function adds) and their time derivative to
+    ∂f/∂t (central differences in t of the compiled f)."""
+    sc = load_scenario("critical_braking")
+    ex = sc.excitation
+    assert ex.active
+    fm = FullModel(sc.params)
+    x = fm.steady_state(20 / 3.6, sc.params.supply.u_B_V)
+    a0 = fm.kernel_args(20 / 3.6, 0.0, sc.params.supply.u_B_V)
+    a1 = fm.kernel_args(20 / 3.6, 0.0, sc.params.supply.u_B_V, ex)
+    I = sc.params.frame.magnet_yaw_inertia_kgm2
+    for t in (0.0, 0.37, 5.123):
+        f0, f1 = np.empty(28), np.empty(28)
+        full_fun(t, x, a0, f0)
+        full_fun(t, x, a1, f1)
+        m = sc.params.frame.magnet_mass_kg
+        expected = np.concatenate([np.zeros(12), ex.generalized_force(t) / np.tile([m, m, I], 4), np.zeros(4)])
+        np.testing.assert_allclose(f1 - f0, expected, rtol=1e-12, atol=1e-12)
+        J, ft = np.empty((28, 28)), np.empty(28)
+        full_jac(t, x, a1, J, ft)
+        h = 1e-6
+        fp, fm_ = np.empty(28), np.empty(28)
+        full_fun(t + h, x, a1, fp)
+        full_fun(t - h, x, a1, fm_)
+        np.testing.assert_allclose(ft, (fp - fm_) / (2 * h), rtol=1e-5, atol=1e-6 * np.abs(ft).max())

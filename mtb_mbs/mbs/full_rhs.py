@@ -72,19 +72,36 @@ def _inputs(t, drv):
 
 
 @njit
+def _disturbance(t, dw, dph, da, minv, out, dout):
+    """The scenario's multisine yaw moments (model.disturbance) M_k = a Σ_i sin(ω_i t + φ_ki) added to
+    the ψ accelerations (out) and their time derivative to dout (∂f/∂t); nothing when there are no lines."""
+    for k in range(4):
+        m = 0.0
+        dm = 0.0
+        for i in range(dw.size):
+            arg = dw[i] * t + dph[k, i]
+            m += math.sin(arg)
+            dm += dw[i] * math.cos(arg)
+        out[12 + 3 * k + 2] += da[0] * m * minv[3 * k + 2]
+        dout[12 + 3 * k + 2] += da[0] * dm * minv[3 * k + 2]
+
+
+@njit
 def full_fun(t, x, args, out):
     """Compiled ẋ = f(t, x) of the full model on a drive segment (rosenbrock.integrate)."""
-    geo, par, flags, K, D, minv, fext, drv = args
+    geo, par, flags, K, D, minv, fext, drv, dw, dph, da = args
     v, u = _inputs(t, drv)
     Q, phidot = mc._rates_kernel(geo, par, flags, x[0:12].copy().reshape((4, 3)),
                                  x[12:24].copy().reshape((4, 3)), x[24:28].copy(), v, u)
     _assemble_rhs(x, Q.reshape(12), phidot, K, D, minv, fext, out)
+    if dw.size:
+        _disturbance(t, dw, dph, da, minv, out, np.zeros(28))
 
 
 @njit
 def full_jac(t, x, args, J, ft):
     """Compiled ∂f/∂x (28, 28) and ∂f/∂t = ∂f/∂v_v·dv_v/dt (28,) of the full model."""
-    geo, par, flags, K, D, minv, fext, drv = args
+    geo, par, flags, K, D, minv, fext, drv, dw, dph, da = args
     v, u = _inputs(t, drv)
     Q, phidot, Jc = mc._rates_jac_kernel(geo, par, flags, x[0:12].copy().reshape((4, 3)),
                                          x[12:24].copy().reshape((4, 3)), x[24:28].copy(), v, u)
@@ -94,6 +111,8 @@ def full_jac(t, x, args, J, ft):
         for j in range(28):
             J[i, j] = Jf[i, j]
         ft[i] = Jf[i, 28] * drv[1]
+    if dw.size:   # the disturbance depends on t only: ∂f/∂t
+        _disturbance(t, dw, dph, da, minv, np.zeros(28), ft)
 
 
 class SteadyStateError(ToolkitSteadyStateError, RuntimeError):
@@ -173,15 +192,22 @@ class FullModel:
         _assemble_jac(Jc, self.K, self.D, self.minv, J)
         return f, J
 
-    def kernel_args(self, v0_m_s: float, dv_dt_m_s2: float, u_B: float) -> tuple:
+    def kernel_args(self, v0_m_s: float, dv_dt_m_s2: float, u_B: float, disturbance=None) -> tuple:
         """Arguments of the compiled :func:`full_fun` / :func:`full_jac` on a drive segment
-        v_v(t) = v0 + (dv/dt)·t, u_B constant. Needs a friction law with a μ kernel."""
+        v_v(t) = v0 + (dv/dt)·t, u_B constant, with the scenario's disturbance (an active
+        ``model.disturbance.Disturbance``, or None). Needs a friction law with a μ kernel."""
         pk = mc._pack(self.core)
         if pk.law is not None:
             raise ValueError(f"friction law {type(self.core.law).__name__}: the compiled model needs a closed-form "
                              "law (stribeck, rational, exponential); tabulated laws run with the Exudyn solvers")
+        if disturbance is not None and disturbance.active:
+            dw = np.ascontiguousarray(2 * np.pi * np.asarray(disturbance.freq_hz, dtype=float))
+            dph = np.ascontiguousarray(np.asarray(disturbance.phase_rad, dtype=float))
+            da = np.array([float(disturbance._a)])
+        else:
+            dw, dph, da = np.zeros(0), np.zeros((4, 0)), np.zeros(1)
         return (pk.geo, pk.par, pk.flags, self.K, self.D, self.minv, self.f_ext,
-                np.array([float(v0_m_s), float(dv_dt_m_s2), float(u_B)]))
+                np.array([float(v0_m_s), float(dv_dt_m_s2), float(u_B)]), dw, dph, da)
 
     def jacobian(self, x, v_v: float, u_B: float) -> np.ndarray:
         """J (28, 30) = ∂ẋ/∂(x, v_v, u_B): A = J[:, :28], ∂f/∂v_v = J[:, 28], ∂f/∂u_B = J[:, 29]."""

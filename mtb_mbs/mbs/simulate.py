@@ -327,7 +327,7 @@ def _integrate_rodas(sc: Scenario, model: MbsModel, breaks, lim, names, bar):
     cap = 4096
     for a, b in zip(breaks[:-1], breaks[1:]):
         c1 = (dr.v(b) - dr.v(a)) / (b - a)
-        args = fm.kernel_args(dr.v(a) - c1 * a, c1, dr.u(0.5 * (a + b)))
+        args = fm.kernel_args(dr.v(a) - c1 * a, c1, dr.u(0.5 * (a + b)), dr.disturbance)
         f = np.empty(28)
         full_fun(a, x, args, f)
         model.n_eval += 1

@@ -222,10 +222,6 @@ def load_scenario(scenario: str | Path | None = None) -> Scenario:
     if mod.frame == "beams" and sol.method in EXPLICIT:
         raise ParameterError(f"{ps}: model.frame = 'beams' needs an implicit solver.method "
                              f"(GeneralizedAlpha, TrapezoidalIndex2), got '{sol.method}'")
-    if sol.method in COMPILED and excitation.active:
-        raise ParameterError(f"{ps}: excitation.yaw_moment_rms_Nm = {excitation.yaw_moment_rms_Nm:g}: the "
-                             f"disturbance is applied by the Exudyn solvers only; solver.method = "
-                             f"'{sol.method}' would ignore it (use DOPRI5 or set the RMS to 0)")
     notes = _check_manoeuvre(ps, man, set(table.get("manoeuvre", {})))
     return Scenario(name=name, path=ps, description=desc, params=params, params_overrides=overrides,
                     manoeuvre=man, solver=sol, model=mod, excitation=excitation, notes=tuple(notes))

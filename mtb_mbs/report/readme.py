@@ -91,6 +91,12 @@ SUMMARY_FIELDS = {
                          _NO),
     "linearly_unstable_velocities_kmh": ("km/h", "velocities of linear_stability with max Re lambda > 0",
                                          _NO),
+    "hopf_points": ("km/h, Hz", "Hopf points of the quasi-steady states over the run's velocity range "
+                    "(full-model equations, 40 velocities, refined to 0.01 km/h): v_kmh, freq_hz, kind "
+                    "(loss / regain of stability while braking) and the mode by its shape (corner yaw, "
+                    "symmetric yaw, longitudinal, lateral)", _NO),
+    "stability_verdict": ("", "one line: linearly stable or where stability is lost and regained (mode), "
+                          "and whether and where the simulated vibration grows, peaks and decays", _NO),
 }
 
 #: PNG files of a run -> what they show
