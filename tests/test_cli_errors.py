@@ -83,9 +83,9 @@ def test_scenario_option_validates_the_whole_file_on_every_command(cmd, tmp_path
     assert err.startswith(f"mtb-mbs: error: {f}: [manoeuvre] unknown key 'warp_factor'")
 
 
-@pytest.mark.parametrize("form", ["critical_braking", "critical_braking.toml", "FILE"])
+@pytest.mark.parametrize("form", ["reduced_assumptions_braking", "reduced_assumptions_braking.toml", "FILE"])
 def test_scenario_names_files_and_toml_names_are_the_same_on_every_command(form, capsys):
-    value = str(SCENARIO_DIR / "critical_braking.toml") if form == "FILE" else form
+    value = str(SCENARIO_DIR / "reduced_assumptions_braking.toml") if form == "FILE" else form
     assert main(["params", "--json", "--scenario", value]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["parameters"]["damping"]["modal_damping_ratio"] == pytest.approx(0.002)   # its [params]

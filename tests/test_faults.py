@@ -274,6 +274,9 @@ def test_interrupted_study_says_how_many_variants_are_finished(tmp_path):
     assert p.returncode == 130, se
     n = len(list((out / "variants").glob("*.json")))
     last = se.strip().splitlines()[-1]
-    assert last == (f"mtb-mbs: interrupted: {n} of 18 variants finished; a rerun resumes (finished variants "
+    from mtb_mbs.model.resources import resolve
+    from mtb_mbs.studies.spec import load_study
+    total = len(load_study(resolve("friction", "study")).variants)
+    assert last == (f"mtb-mbs: interrupted: {n} of {total} variants finished; a rerun resumes (finished variants "
                     f"kept in {out / 'variants'}; the summary was not written)")
     assert "Traceback" not in se and not (out / "summary.csv").exists()
