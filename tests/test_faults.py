@@ -277,3 +277,20 @@ def test_interrupted_study_says_how_many_variants_are_finished(tmp_path):
     assert last == (f"mtb-mbs: interrupted: {n} of 18 variants finished; a rerun resumes (finished variants "
                     f"kept in {out / 'variants'}; the summary was not written)")
     assert "Traceback" not in se and not (out / "summary.csv").exists()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("cmd", [["validate", "--quick", "--no-progress"],
+                                 ["stability", "--model", "corner", "--n", "3000"]])
+def test_interrupt_of_any_command_with_an_output_directory(cmd, tmp_path):
+    """Ctrl-C in the middle of `validate` (Exudyn runs of the reduced configurations) or a long
+    `stability` sweep: interrupted, exit 130, no traceback, no results directory."""
+    out = tmp_path / "out"
+    p = _start([*cmd, "-o", str(out)], tmp_path)
+    assert _wait_for(lambda: bool(_tmp_dirs(out)), proc=p), p.communicate()
+    time.sleep(3.0)
+    p.send_signal(signal.SIGINT)
+    so, se = p.communicate(timeout=120)
+    assert p.returncode == 130, se
+    assert se.strip().splitlines()[-1] == f"mtb-mbs: interrupted: nothing was written, '{out}' was not created"
+    assert "Traceback" not in se and not out.exists() and _leftovers(out) == []

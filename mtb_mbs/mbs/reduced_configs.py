@@ -34,6 +34,7 @@ import numpy as np
 import exudyn as exu
 from exudyn.itemInterface import NodeGenericODE1, NodeGenericODE2, ObjectGenericODE1, ObjectGenericODE2
 
+from mtb_mbs.output.interrupts import interrupt_requested, interrupts_deferred
 from mtb_mbs.model import core as mc
 from mtb_mbs.stability.steady import VelocityError, quasi_steady_state
 
@@ -269,6 +270,8 @@ class ExudynReduced:
         rec_t, rec_x = [0.0], [x_init.copy()]
 
         def post_step(mbs_, t):
+            if interrupt_requested():    # Ctrl-C / SIGTERM: stop the solver cleanly
+                return False
             s = mbs_.systemData
             x = np.concatenate([s.GetODE2Coordinates(configuration=_CUR), s.GetODE2Coordinates_t(configuration=_CUR),
                                 s.GetODE1Coordinates(configuration=_CUR)])
@@ -294,7 +297,8 @@ class ExudynReduced:
         old_print = exu.config.printToConsole
         exu.config.printToConsole = False   # Exudyn warns about user-function allocations on every run
         try:
-            mbs.SolveDynamic(ss, solverType=getattr(exu.DynamicSolverType, solver))
+            with interrupts_deferred():   # a KeyboardInterrupt in a user function reads as a solver failure
+                mbs.SolveDynamic(ss, solverType=getattr(exu.DynamicSolverType, solver))
         finally:
             exu.config.printToConsole = old_print
             mbs.SetPostStepUserFunction(0)
