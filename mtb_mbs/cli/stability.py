@@ -90,6 +90,22 @@ def parse_overrides(items) -> dict:
     return out
 
 
+def oscillatory_velocities(model, v, control: str):
+    """The velocities at which the open loop has an oscillatory critical mode, and the others
+    in km/h: the control laws of thesis §3.4 are defined relative to that mode (its frequency
+    enters the anti-phase gain), so velocities without one (overdamped, e.g. the corner model
+    near standstill) are skipped and reported."""
+    from mtb_mbs.stability import velocity_sweep
+    from mtb_mbs.stability.control import ControlError
+
+    sw = velocity_sweep(model, v)
+    ok = np.isfinite(np.asarray(sw.crit_freq_hz, float))
+    if not ok.any():
+        raise ControlError(f"--control {control}: no velocity of the range has an oscillatory mode "
+                           "(nothing to control)")
+    return np.asarray(v)[ok], [float(x) / KMH for x in np.asarray(v)[~ok]]
+
+
 def analyse(model_name: str, params, *, control: str = "none", gain: float | None = None,
             v_max_kmh: float = 150.0, v_min_kmh: float = 0.5, n: int = 150,
             model_options: dict | None = None) -> dict:
@@ -108,7 +124,11 @@ def analyse(model_name: str, params, *, control: str = "none", gain: float | Non
         raise ControlError(f"--control {control}: active control (thesis §3.4) is defined for the "
                            "quarter models 'minimal' and 'corner', not for model 'frame'")
     v = velocity_grid_kmh(v_max_kmh, v_min_kmh, n) * KMH
-    out = {"model": model_name, "description": model.describe(), "control": control}
+    skipped = []
+    if control != "none":
+        v, skipped = oscillatory_velocities(model, v, control)
+    out = {"model": model_name, "description": model.describe(), "control": control,
+           "skipped_v_kmh": skipped}
     k = 0.0
     if control == "anti-phase":
         k_min = minimal_gain(model, v)
@@ -251,6 +271,12 @@ def _stability(args, p, out_dir) -> int:
                               + (([f"scenario {Path(args.scenario).name}"]) if args.scenario else [])
                               + list(args.set))
             res["plots"].append(Path(plot_continuation(branches, out_dir, args.model, label)).name)
+    if res.get("skipped_v_kmh"):
+        from mtb_mbs.cli.common import note
+        sk = res["skipped_v_kmh"]
+        note(f"--control {args.control}: no oscillatory mode (overdamped) at {len(sk)} velocit"
+             f"{'y' if len(sk) == 1 else 'ies'} {', '.join(f'{x:.3g}' for x in sk[:6])}"
+             f"{' ...' if len(sk) > 6 else ''} km/h: the control is defined relative to that mode; skipped")
     if args.json:
         print(json.dumps(res, indent=1))
         return 0
