@@ -146,3 +146,25 @@ def test_output_beyond_the_budget_is_refused_before_computing(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "solver.output_rate_hz = 10000 over manoeuvre.duration_s = 3000 s gives 30000001 output rows" in err
     assert "budget 2 GB, --max-output-gb" in err and not out.exists()
+
+
+def test_native_chatter_on_stdout_becomes_a_note_and_json_stays_clean(tmp_path):
+    """A native library writing to file descriptor 1 (LAPACK's xerbla, Exudyn) during a command:
+    stdout holds only the command's JSON, stderr one explained note."""
+    import subprocess
+    import sys
+    code = r"""
+import os, sys
+import mtb_mbs.cli.params as cp
+orig = cp.cmd_params
+def chatty(args):
+    os.write(1, b" ** On entry to DGEBAL parameter number  3 had an illegal value\n")
+    return orig(args)
+cp.cmd_params = chatty
+from mtb_mbs.cli.app import main
+sys.exit(main(["params", "--json"]))
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["parameters"]
+    assert "mtb-mbs: note: LAPACK routine DGEBAL rejected argument 3 as illegal" in r.stderr
