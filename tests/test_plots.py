@@ -143,3 +143,24 @@ magnet.G_S = [100.0, 150.0]
     assert fm["legend"] and fm["y_offset_allowed"] is False and fm["ylabel"].endswith("[Hz]")
     sm = metas["stability_map.png"]["axes"]
     assert any(a["is_colorbar"] for a in sm)
+
+
+def test_stability_plots_name_scenario_overrides_and_options(tmp_path, capsys):
+    from mtb_mbs.cli.app import main
+
+    out = tmp_path / "st"
+    assert main(["stability", "--model", "corner", "--n", "12", "--scenario", "critical_braking",
+                 "--set", "damping.modal_damping_ratio=0.003", "--no-lateral-friction", "-o", str(out)]) == 0
+    capsys.readouterr()
+    pngs = sorted(out.glob("*.png"))
+    assert [p.name for p in pngs] == ["energy_corner.png", "stability_corner.png"]
+    from mtb_mbs.model.scenario import load_scenario
+    from mtb_mbs.report.labels import flat_overrides, overrides_text
+    sc_over = overrides_text({**flat_overrides(load_scenario("critical_braking").params_overrides),
+                              "damping.modal_damping_ratio": 0.003})
+    for p in pngs:
+        m = read_plot_meta(p)
+        assert m["footer"] == (f"stability --model corner; scenario critical_braking; overrides: {sc_over}; "
+                               "options: --no-lateral-friction")
+    freq = read_plot_meta(out / "stability_corner.png")["axes"][1]
+    assert freq["ylabel"].endswith("[Hz]") and freq["y_offset_allowed"] is False

@@ -167,10 +167,16 @@ def analyse(model_name: str, params, *, control: str = "none", gain: float | Non
     return out
 
 
-def plot(result: dict, out_dir: Path) -> list[Path]:
+def plot(result: dict, out_dir: Path, label: str | None = None) -> list[Path]:
+    """stability_<model>.png and energy_<model>.png; ``label`` (default result['label']): the
+    footer naming the scenario, every override and option."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from mtb_mbs.report.plots import no_offset, save_png
+
+    footer = label or result.get("label") or f"{result['model']} model, reference brake"
 
     out_dir.mkdir(parents=True, exist_ok=True)
     name = result["model"] + ("" if result["control"] == "none" else "_" + result["control"])
@@ -190,8 +196,9 @@ def plot(result: dict, out_dir: Path) -> list[Path]:
     ax[1].plot(v, nanify(result["crit_freq_hz"]))
     ax[1].set_ylabel("frequency critical pair [Hz]")
     ax[1].set_xlabel("v_v [km/h]")
+    no_offset(ax[1], "y")
     p1 = out_dir / f"stability_{name}.png"
-    fig.tight_layout(); fig.savefig(p1, dpi=110); plt.close(fig)
+    save_png(fig, p1, footer); plt.close(fig)
     fig, ax = plt.subplots(figsize=(7, 4))
     for k, vals in result["energy"].items():
         ax.plot(v, nanify(vals), lw=2.0 if k == "total" else 1.2, label=k)
@@ -202,8 +209,20 @@ def plot(result: dict, out_dir: Path) -> list[Path]:
     ax.set_ylabel(f"ΔE_P per period [J] (amplitude {result['energy_amplitude_rad'] * 1e3:g} mrad)")
     ax.legend(fontsize=8)
     p2 = out_dir / f"energy_{name}.png"
-    fig.tight_layout(); fig.savefig(p2, dpi=110); plt.close(fig)
+    save_png(fig, p2, footer); plt.close(fig)
     return [p1, p2]
+
+
+def run_label_of(args, overrides: dict, scenario: str | None = None) -> str:
+    """The footer of the stability plots: model, scenario, every override and option."""
+    from mtb_mbs.report.labels import overrides_text
+
+    opts = [o for o, on in (("--no-lateral-friction", args.no_lateral_friction),
+                            ("--no-structural-damping", args.no_structural_damping)) if on]
+    if args.control != "none":
+        opts.append(f"--control {args.control}" + (f" --gain {args.gain:g}" if args.gain is not None else ""))
+    return (f"stability --model {args.model}; scenario {scenario or 'none (reference brake)'}; "
+            f"overrides: {overrides_text(overrides)}" + (f"; options: {' '.join(opts)}" if opts else ""))
 
 
 def check_sweep(args) -> None:
@@ -221,28 +240,32 @@ def check_sweep(args) -> None:
 
 
 def cmd_stability(args) -> int:
-    from mtb_mbs.cli.common import scenario_params
-    from mtb_mbs.model.params import params_from_dict
+    from mtb_mbs.cli.common import load_scenario_checked
+    from mtb_mbs.model.params import load_params, params_from_dict
+    from mtb_mbs.report.labels import flat_overrides
 
     check_sweep(args)
     overrides = parse_overrides(args.set)
     if args.friction:
         overrides["friction.characteristic"] = args.friction
-    p = scenario_params(args.scenario)
+    sc = None if args.scenario is None else load_scenario_checked(args.scenario)
+    p = load_params() if sc is None else sc.params
     if overrides:
         p = params_from_dict(overrides, source="--set/--friction", base=p)
+    every = {**flat_overrides(sc.params_overrides if sc is not None else {}), **overrides}
+    label = run_label_of(args, every, None if sc is None else sc.name)
     if args.output:
         from mtb_mbs.output import ResultSet
         with ResultSet(args.output, kind="stability", force=args.force, expected_bytes=2_000_000,
                        what="stability results") as rs:
-            code = _stability(args, p, rs.path)
+            code = _stability(args, p, rs.path, label)
         if not args.json:
             print(f"# wrote stability.json and plots in {args.output}")
         return code
-    return _stability(args, p, None)
+    return _stability(args, p, None, label)
 
 
-def _stability(args, p, out_dir) -> int:
+def _stability(args, p, out_dir, label: str = "") -> int:
     opts = {}
     if args.no_structural_damping:
         opts["structural_damping"] = False
@@ -265,7 +288,7 @@ def _stability(args, p, out_dir) -> int:
     if out_dir is not None:
         from mtb_mbs.output import atomic_write_text
         atomic_write_text(out_dir / "stability.json", json.dumps(res, indent=1))
-        res["plots"] = [Path(x).name for x in plot(res, out_dir)]
+        res["plots"] = [Path(x).name for x in plot(res, out_dir, label)]
         if branches:
             label = ", ".join([f"friction {p.friction.characteristic}"]
                               + (([f"scenario {Path(args.scenario).name}"]) if args.scenario else [])
