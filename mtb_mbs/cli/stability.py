@@ -119,6 +119,22 @@ def mode_of(system, eig, k) -> str | None:
     return None if fn is None else fn(eig.eigvecs[:, k])
 
 
+def oscillatory_velocities(model, v, control: str):
+    """The velocities at which the open loop has an oscillatory critical mode, and the others
+    in km/h: the control laws of thesis §3.4 are defined relative to that mode (its frequency
+    enters the anti-phase gain), so velocities without one (overdamped, e.g. the corner model
+    near standstill) are skipped and reported."""
+    from mtb_mbs.stability import velocity_sweep
+    from mtb_mbs.stability.control import ControlError
+
+    sw = velocity_sweep(model, v)
+    ok = np.isfinite(np.asarray(sw.crit_freq_hz, float))
+    if not ok.any():
+        raise ControlError(f"--control {control}: no velocity of the range has an oscillatory mode "
+                           "(nothing to control)")
+    return np.asarray(v)[ok], [float(x) / KMH for x in np.asarray(v)[~ok]]
+
+
 def analyse(model_name: str, params, *, control: str = "none", gain: float | None = None,
             v_max_kmh: float = 150.0, v_min_kmh: float = 0.5, n: int = 150,
             model_options: dict | None = None) -> dict:
@@ -136,7 +152,11 @@ def analyse(model_name: str, params, *, control: str = "none", gain: float | Non
         raise ControlError(f"--control {control}: active control (thesis §3.4) is defined for the "
                            f"quarter models 'minimal' and 'corner', not for model '{model_name}'")
     v = velocity_grid_kmh(v_max_kmh, v_min_kmh, n) * KMH
-    out = {"model": model_name, "description": model.describe(), "control": control}
+    skipped = []
+    if control != "none":
+        v, skipped = oscillatory_velocities(model, v, control)
+    out = {"model": model_name, "description": model.describe(), "control": control,
+           "skipped_v_kmh": skipped}
     k = 0.0
     if control == "anti-phase":
         k_min = minimal_gain(model, v)
@@ -193,10 +213,16 @@ def analyse(model_name: str, params, *, control: str = "none", gain: float | Non
     return out
 
 
-def plot(result: dict, out_dir: Path) -> list[Path]:
+def plot(result: dict, out_dir: Path, label: str | None = None) -> list[Path]:
+    """stability_<model>.png and energy_<model>.png; ``label`` (default result['label']): the
+    footer naming the scenario, every override and option."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from mtb_mbs.report.plots import no_offset, save_png
+
+    footer = label or result.get("label") or f"{result['model']} model, reference brake"
 
     out_dir.mkdir(parents=True, exist_ok=True)
     name = result["model"] + ("" if result["control"] == "none" else "_" + result["control"])
@@ -216,8 +242,9 @@ def plot(result: dict, out_dir: Path) -> list[Path]:
     ax[1].plot(v, nanify(result["crit_freq_hz"]))
     ax[1].set_ylabel("frequency critical pair [Hz]")
     ax[1].set_xlabel("v_v [km/h]")
+    no_offset(ax[1], "y")
     p1 = out_dir / f"stability_{name}.png"
-    fig.tight_layout(); fig.savefig(p1, dpi=110); plt.close(fig)
+    save_png(fig, p1, footer); plt.close(fig)
     fig, ax = plt.subplots(figsize=(7, 4))
     for k, vals in result["energy"].items():
         ax.plot(v, nanify(vals), lw=2.0 if k == "total" else 1.2, label=k)
@@ -239,8 +266,20 @@ def plot(result: dict, out_dir: Path) -> list[Path]:
                  f"period of the {result.get('energy_mode', 'critical pair')} mode by mechanism", fontsize=9)
     ax.legend(fontsize=8)
     p2 = out_dir / f"energy_{name}.png"
-    fig.tight_layout(); fig.savefig(p2, dpi=110); plt.close(fig)
+    save_png(fig, p2, footer); plt.close(fig)
     return [p1, p2]
+
+
+def run_label_of(args, overrides: dict, scenario: str | None = None) -> str:
+    """The footer of the stability plots: model, scenario, every override and option."""
+    from mtb_mbs.report.labels import overrides_text
+
+    opts = [o for o, on in (("--no-lateral-friction", args.no_lateral_friction),
+                            ("--no-structural-damping", args.no_structural_damping)) if on]
+    if args.control != "none":
+        opts.append(f"--control {args.control}" + (f" --gain {args.gain:g}" if args.gain is not None else ""))
+    return (f"stability --model {args.model}; scenario {scenario or 'none (reference brake)'}; "
+            f"overrides: {overrides_text(overrides)}" + (f"; options: {' '.join(opts)}" if opts else ""))
 
 
 def check_sweep(args) -> None:
@@ -258,28 +297,32 @@ def check_sweep(args) -> None:
 
 
 def cmd_stability(args) -> int:
-    from mtb_mbs.cli.common import scenario_params
-    from mtb_mbs.model.params import params_from_dict
+    from mtb_mbs.cli.common import load_scenario_checked
+    from mtb_mbs.model.params import load_params, params_from_dict
+    from mtb_mbs.report.labels import flat_overrides
 
     check_sweep(args)
     overrides = parse_overrides(args.set)
     if args.friction:
         overrides["friction.characteristic"] = args.friction
-    p = scenario_params(args.scenario)
+    sc = None if args.scenario is None else load_scenario_checked(args.scenario)
+    p = load_params() if sc is None else sc.params
     if overrides:
         p = params_from_dict(overrides, source="--set/--friction", base=p)
+    every = {**flat_overrides(sc.params_overrides if sc is not None else {}), **overrides}
+    label = run_label_of(args, every, None if sc is None else sc.name)
     if args.output:
         from mtb_mbs.output import ResultSet
         with ResultSet(args.output, kind="stability", force=args.force, expected_bytes=2_000_000,
                        what="stability results") as rs:
-            code = _stability(args, p, rs.path)
+            code = _stability(args, p, rs.path, label)
         if not args.json:
             print(f"# wrote stability.json and plots in {args.output}")
         return code
-    return _stability(args, p, None)
+    return _stability(args, p, None, label)
 
 
-def _stability(args, p, out_dir) -> int:
+def _stability(args, p, out_dir, label: str = "") -> int:
     opts = {}
     if args.no_structural_damping:
         opts["structural_damping"] = False
@@ -302,12 +345,18 @@ def _stability(args, p, out_dir) -> int:
     if out_dir is not None:
         from mtb_mbs.output import atomic_write_text
         atomic_write_text(out_dir / "stability.json", json.dumps(res, indent=1))
-        res["plots"] = [Path(x).name for x in plot(res, out_dir)]
+        res["plots"] = [Path(x).name for x in plot(res, out_dir, label)]
         if branches:
             label = ", ".join([f"friction {p.friction.characteristic}"]
                               + (([f"scenario {Path(args.scenario).name}"]) if args.scenario else [])
                               + list(args.set))
             res["plots"].append(Path(plot_continuation(branches, out_dir, args.model, label)).name)
+    if res.get("skipped_v_kmh"):
+        from mtb_mbs.cli.common import note
+        sk = res["skipped_v_kmh"]
+        note(f"--control {args.control}: no oscillatory mode (overdamped) at {len(sk)} velocit"
+             f"{'y' if len(sk) == 1 else 'ies'} {', '.join(f'{x:.3g}' for x in sk[:6])}"
+             f"{' ...' if len(sk) > 6 else ''} km/h: the control is defined relative to that mode; skipped")
     if args.json:
         print(json.dumps(res, indent=1))
         return 0
