@@ -314,16 +314,23 @@ def _stage1(geo, par, flags, q, qd, phi, v):
 
 
 @njit
-def _mu(geo, flags, slip):
-    """μ at the slip speeds, each contact with its own kernel law (friction.mu_k)."""
-    mu = np.zeros(slip.shape)
+def _mu_rows(geo, flags, slip, order):
+    """μ (order 0) or dμ/ds (order 1) at the slip speeds, each contact with its own kernel law
+    (friction.mu_k / friction.dmu_k; parameters in the geo rows _G_LAW..)."""
+    out = np.zeros(slip.shape)
     if flags[_F_FRIC] != 0:
         for e in range(slip.shape[1]):
             kind = int(geo[_G_LAW, e])
             p0, p1, p2, p3 = geo[_G_LAW + 1, e], geo[_G_LAW + 2, e], geo[_G_LAW + 3, e], geo[_G_LAW + 4, e]
             for j in range(slip.shape[0]):
-                mu[j, e] = mu_k(kind, p0, p1, p2, p3, slip[j, e])
-    return mu
+                out[j, e] = (mu_k(kind, p0, p1, p2, p3, slip[j, e]) if order == 0
+                             else dmu_k(kind, p0, p1, p2, p3, slip[j, e]))
+    return out
+
+
+@njit
+def _mu(geo, flags, slip):
+    return _mu_rows(geo, flags, slip, 0)
 
 
 @njit
@@ -396,15 +403,7 @@ def _rates_flat_kernel(geo, par, flags, q, qd, phi, v_v, u_B):
 
 @njit
 def _dmu(geo, flags, slip):
-    """dμ/ds at the slip speeds, each contact with its own kernel law (friction.dmu_k)."""
-    dmu = np.zeros(slip.shape)
-    if flags[_F_FRIC] != 0:
-        for e in range(slip.shape[1]):
-            kind = int(geo[_G_LAW, e])
-            p0, p1, p2, p3 = geo[_G_LAW + 1, e], geo[_G_LAW + 2, e], geo[_G_LAW + 3, e], geo[_G_LAW + 4, e]
-            for j in range(slip.shape[0]):
-                dmu[j, e] = dmu_k(kind, p0, p1, p2, p3, slip[j, e])
-    return dmu
+    return _mu_rows(geo, flags, slip, 1)
 
 
 # local derivative directions of one magnet j: its x, y, ψ, ẋ, ẏ, ψ̇, φ_j and the common v_v
