@@ -1,5 +1,6 @@
 """Benchmark (issue 10, item 2): continuation of the minimal model's cycle
-branch from Hopf point to Hopf point, steep2 and dry at ζ = 0.2 %, and the
+branch from Hopf point to Hopf point, steep2 and dry at the reference ζ = 1 % (issue 10
+named ζ = 0.2 % for the former reference brake, see below), and the
 Hopf curve in (v, ζ), against AUTO-07p's speed.
 
 Reference: AUTO-07p computes 470 points of the steep2 branch in 0.75 s on one
@@ -15,7 +16,7 @@ solves) and the load average: on a shared machine the wall time is inflated
 by the other processes; the CPU time of this process is the quieter number
 (both are judged against the targets).
 
-    python benchmarks/bench_cycle_continuation.py [--repeat 3] [--ntst 40] [--ds-max 0.4]
+    python benchmarks/bench_cycle_continuation.py [--repeat 3] [--ntst 40] [--ds-max 0.3]
 """
 from __future__ import annotations
 
@@ -27,6 +28,9 @@ import numpy as np
 
 KMH = 1.0 / 3.6
 AUTO_MS_PER_POINT = 750.0 / 470.0
+
+
+ZETA = 0.01   # the reference damping ratio
 
 
 def _timed(fn, repeat):
@@ -43,7 +47,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--ntst", type=int, default=40)
-    ap.add_argument("--ds-max", type=float, default=0.4)
+    ap.add_argument("--ds-max", type=float, default=0.3)
     a = ap.parse_args(argv)
     from mtb_mbs.model.params import load_params
     from mtb_mbs.reduced import make_model
@@ -56,8 +60,12 @@ def main(argv=None):
     print(f"{'case':>12} {'pts':>5} {'wall_s':>7} {'cpu_s':>7} {'first_s':>7} {'ms/pt':>6} "
           f"{'x AUTO':>6} {'jac':>5} {'solves':>6}  end")
     for ch in ("steep2", "dry"):
+        # the reference damping ζ = 1 %: on the re-calibrated reference brake (pivot lever 0.337 m) the
+        # minimal model has its Hopf pair there (dry 18.98/4.12, steep2 15.06/1.60 km/h); the ζ = 0.2 %
+        # of issue 10 belonged to the former reference (at 0.2 % steep2's lower Hopf point is now
+        # below 0.5 km/h)
         model = make_model("minimal", load_params(overrides={"friction.characteristic": ch,
-                                                             "damping.modal_damping_ratio": 0.002}))
+                                                             "damping.modal_damping_ratio": ZETA}))
         pb = ContinuationProblem.velocity(model)
         eq = continue_equilibria(pb, 30 * KMH, 0.5 * KMH,
                                  ContinuationOptions(ds=0.2, ds_max=1.0, progress=False))
@@ -74,7 +82,7 @@ def main(argv=None):
         end = cb.of("H")
         ok = cb.stop_reason.startswith("amplitude") and end and abs(end[0].param - h_lo.param) < 0.05 * KMH
         ms = 1e3 * wall / len(cb)
-        print(f"{ch + ' 0.2%':>12} {len(cb):5d} {wall:7.3f} {cpu:7.3f} {first:7.3f} {ms:6.2f} "
+        print(f"{ch + f' {100 * ZETA:g}%':>12} {len(cb):5d} {wall:7.3f} {cpu:7.3f} {first:7.3f} {ms:6.2f} "
               f"{ms / AUTO_MS_PER_POINT:6.2f} {cb.stats['rhs_jacobian_calls']:5d} "
               f"{cb.stats['linear_solves']:6d}  "
               + (f"H {end[0].param / KMH:.4f} km/h (sweep {h_lo.param / KMH:.4f})" if ok
@@ -84,7 +92,7 @@ def main(argv=None):
               f"{yn(wall < 1.0)} / {yn(cpu < 1.0)}; within 3x of AUTO per point "
               f"{yn(ms < 3 * AUTO_MS_PER_POINT)} / {yn(1e3 * cpu / len(cb) < 3 * AUTO_MS_PER_POINT)}")
 
-    # Hopf curve in (v, ζ): minimal model, steep2, from ζ = 0.2 % (the Jacobians of the
+    # Hopf curve in (v, ζ): minimal model, steep2, from the reference ζ = 1 % (the Jacobians of the
     # quarter models are exact).  Model factory: with the frame mode built once (the
     # undamped frame mode does not depend on ζ; only d_T = 2 ζ I_P ω_f does) and the
     # plain factory, which recomputes the frame modes for every ζ.
@@ -95,7 +103,7 @@ def main(argv=None):
     for label, factory, rep in (("mode reused", lambda P: make_model("minimal", P, mode=mode), a.repeat),
                                 ("plain", lambda P: make_model("minimal", P), 1)):
         def curve():
-            return continue_hopf_curve(factory, "damping.modal_damping_ratio", 0.002, 16.0,
+            return continue_hopf_curve(factory, "damping.modal_damping_ratio", ZETA, 15.0,
                                        ContinuationOptions(ds=0.05, ds_max=0.3, p_min=0.0015,
                                                            p_max=0.05, progress=False),
                                        params=base, v_max_kmh=60.0)
