@@ -297,3 +297,30 @@ def test_interrupt_of_any_command_with_an_output_directory(cmd, tmp_path):
     assert p.returncode == 130, se
     assert se.strip().splitlines()[-1] == f"mtb-mbs: interrupted: nothing was written, '{out}' was not created"
     assert "Traceback" not in se and not out.exists() and _leftovers(out) == []
+
+
+def test_full_disk_during_a_study_keeps_complete_variant_files(tmp_path, capsys, monkeypatch):
+    """A study fills the disk: one error line, exit 4; every variant file left is complete (a rerun
+    resumes from them), no temporary file stays."""
+    import mtb_mbs.output as output
+    monkeypatch.setattr(output, "check_output_dir", lambda *a, **k: None)   # the estimate was passed
+    with _tmpfs(tmp_path / "small", "160k") as small:
+        where = small if small is not None else tmp_path
+        if small is None:
+            real, calls = os.fsync, []
+
+            def fsync(fd):
+                calls.append(fd)
+                if len(calls) > 3:
+                    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+                return real(fd)
+            monkeypatch.setattr(os, "fsync", fsync)
+        out = where / "study"
+        assert main(["study", "friction", "-o", str(out), "-j", "1", "--no-progress"]) == 4
+        err = capsys.readouterr().err
+        assert f"mtb-mbs: error: study results '{out}': writing failed (No space left on device)" in err
+        assert "a rerun resumes" in err and "Traceback" not in err
+        files = list((out / "variants").iterdir())
+        assert 0 < len(files) < 18 and not any(f.name.startswith(".") for f in files)
+        for f in files:
+            assert json.loads(f.read_text())["complete"] is True

@@ -98,6 +98,7 @@ def run_command(args) -> int:
     """Run a parsed command; map every expected failure to one line on stderr and an exit code."""
     from mtb_mbs.model.params import ParameterError
     from mtb_mbs.output import native_messages, native_stdout_captured
+    from mtb_mbs.output.result_set import WRITE_FAULTS
 
     code = None
     with native_stdout_captured() as cap:
@@ -124,6 +125,9 @@ def run_command(args) -> int:
                 code = 2
             elif isinstance(exc, OSError) and exc.filename:
                 _error(f"'{exc.filename}': {exc.strerror or exc}")
+                code = 4
+            elif isinstance(exc, OSError) and exc.errno in WRITE_FAULTS:
+                _error(f"file-system fault while writing: {exc.strerror or exc}")
                 code = 4
             else:
                 raise

@@ -11,7 +11,7 @@ import json
 import sys
 from pathlib import Path
 
-from mtb_mbs.output import Interrupted
+from mtb_mbs.output import Interrupted, OutputError
 from mtb_mbs.studies.engine import local_cores
 
 
@@ -145,6 +145,9 @@ def cmd_study(args) -> int:
     except StudyInterrupted as exc:
         raise Interrupted(f"{exc} (finished variants kept in {out / 'variants'}; the summary was not "
                           "written)") from None
+    except OSError as exc:           # e.g. the disk filled up: the finished variants stay, a rerun resumes
+        raise OutputError(f"study results '{out}': writing failed ({exc.strerror or exc}); the finished "
+                          f"variants are kept in {out / 'variants'} (each file complete), a rerun resumes") from None
     if args.json:
         print((out / "summary.json").read_text())
     elif st.sample is not None:
