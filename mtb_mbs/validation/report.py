@@ -91,6 +91,7 @@ def write_report(rep: ValidationReport, outdir) -> Path:
                 ax.plot(le.real, le.imag / (2 * np.pi), "x", ms=6, color=f"C{k}", label=f"Exudyn {vk:g} km/h")
             ax.set_xscale("symlog", linthresh=1.0)
             ax.set_xlabel("Re λ [1/s]"); ax.set_ylabel("Im λ / 2π [Hz]"); ax.set_title(d.name)
+            ax.yaxis.get_major_formatter().set_useOffset(False)   # plain frequency labels
             ax.legend(fontsize=6, ncol=2)
             fig.tight_layout()
             name = f"eig_{slug}.png"

@@ -230,6 +230,7 @@ def contact_sheet(results_dir, out_png=None, t0=None, t1=None, scale=None, n_fra
         if pk > 0:
             ax.set_ylim(pk * 1e-8, pk * 10)
         ax.set_xlabel("f (Hz)")
+        ax.xaxis.get_major_formatter().set_useOffset(False)   # plain frequency labels
         ax.set_ylabel("power (a.u.)")
         ax.legend(fontsize=7)
         ax.set_title("spectrum", fontsize=9)
