@@ -59,7 +59,7 @@ def test_reference_braking_is_stable_and_says_so():
     # after the current shutdown the attraction vanishes and the brake force decays
     t_off = sc.manoeuvre.current_shutdown_s
     assert Fb[-1] < 0.2 * Fb[np.searchsorted(r["t"], t_off) - 1]
-    assert s["energy_input_J"] == pytest.approx(r["E_mech"][-1])
+    assert s["contact_work_on_frame_J"] == pytest.approx(r["E_mech"][-1])
 
 
 @pytest.mark.slow
@@ -75,7 +75,7 @@ def test_critical_braking_vibrations_grow_at_the_corner_yaw_mode_and_decay_again
     for seed in (1, 2, 3):
         sc, res, s = _braking("critical_braking", seed if seed != sc0.excitation.seed else None)
         assert s["vibrations_grow"], s["stability_verdict"]
-        assert s["dominant_frequency_hz"] == pytest.approx(28.0, abs=2.0)
+        assert s["corner_yaw_dominant_frequency_hz"] == pytest.approx(28.0, abs=2.0)
         assert [h["mode"] for h in s["hopf_points"]] == [CORNER_YAW, CORNER_YAW]
         onsets.append(s["vibration_onset_velocity_kmh"])
         assert abs(s["vibration_onset_velocity_kmh"] - v_up) < 2.0, (seed, s["vibration_onset_velocity_kmh"], v_up)
@@ -129,5 +129,5 @@ def test_reduced_assumptions_braking_agrees_with_linearization():
     assert s["vibrations_grow"] == bool(unstable), (s["stability_verdict"], sweep)
     if unstable:
         f_unstable = [f for v, lam, f, u, fs in sweep for f in fs]
-        assert min(abs(s["dominant_frequency_hz"] - f) for f in f_unstable) < 2.0
+        assert min(abs(s["corner_yaw_dominant_frequency_hz"] - f) for f in f_unstable) < 2.0
         assert min(unstable) - 5 <= s["vibration_onset_velocity_kmh"] <= max(unstable) + 10

@@ -81,9 +81,9 @@ def test_run_writes_results_directory(tmp_path):
     p = params_from_dict(json.loads((out / "params.json").read_text()))
     assert p == load_params()
     s = json.loads((out / "summary.json").read_text())
-    for k in ("scenario", "params_hash", "duration_s", "real_time_factor", "dominant_frequency_hz",
-              "brake_force_mean_N", "brake_force_peak_to_peak_N", "max_corner_yaw_amplitude_rad", "stick_share",
-              "vibration_onset_velocity_kmh", "vibration_decay_velocity_kmh", "energy_input_J", "vibrations_grow"):
+    for k in ("scenario", "params_hash", "duration_s", "real_time_factor", "corner_yaw_dominant_frequency_hz",
+              "brake_force_mean_N", "brake_force_range_N", "corner_yaw_max_oscillation_amplitude_rad", "stick_share",
+              "vibration_onset_velocity_kmh", "vibration_decay_velocity_kmh", "contact_work_on_frame_J", "vibrations_grow"):
         assert k in s, k
     assert s["params_hash"] == params_hash(p)
     assert s["real_time_factor"] > 0 and s["stick_share"] == 0.0

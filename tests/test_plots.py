@@ -34,7 +34,7 @@ SUMMARY = {"scenario": {"name": "synthetic_braking",
                         "params_overrides": {"friction": {"lateral": False},
                                              "damping": {"modal_damping_ratio": 0.002}}},
            "analysis_window_s": [0.0, T_WIN], "frame_mode_hz": F_MODE,
-           "dominant_frequency_hz": F_MODE, "brake_force_dominant_frequency_hz": F_MODE,
+           "corner_yaw_dominant_frequency_hz": F_MODE, "pad_force_dominant_frequency_hz": F_MODE,
            "vibration_onset_velocity_kmh": 33.0, "vibration_peak_velocity_kmh": None,
            "hopf_points": [{"v_kmh": 34.2, "freq_hz": 28.0, "kind": "loss", "mode": "corner yaw"}]}
 

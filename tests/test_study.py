@@ -299,7 +299,7 @@ def test_simulation_per_variant(tmp_path):
     """)
     sim = res.variants[0]["simulation"]
     assert sim["vibrations_grow"] is False                   # stable reference
-    assert sim["max_corner_yaw_amplitude_rad"] < 1e-4
+    assert sim["corner_yaw_max_oscillation_amplitude_rad"] < 1e-4
     assert res.rows[0]["sim_vibrations_grow"] is False
     assert "simulation" not in res.variants[1] and res.rows[1]["sim_vibrations_grow"] is None
 

@@ -98,10 +98,10 @@ def cmd_run(args) -> int:
                 write_readme(rs.path, summary)
             except (ImportError, ValueError) as exc:
                 note(f"animation not exported ({exc})")
-    f = summary["dominant_frequency_hz"]
+    f = summary["corner_yaw_dominant_frequency_hz"]
     print(f"{sc.name}: {summary['duration_s']:.3g} s simulated in {res.wall_solve_s:.3g} s "
           f"(real-time factor {summary['real_time_factor']:.3g}); dominant vibration frequency "
-          f"{f:.3g} Hz (pad force {summary['brake_force_dominant_frequency_hz']:.3g} Hz); vibrations grow: "
+          f"{f:.3g} Hz (pad force {summary['pad_force_dominant_frequency_hz']:.3g} Hz); vibrations grow: "
           f"{summary['vibrations_grow']}; results in {out}")
     print(f"{sc.name}: {summary['stability_verdict']}")
     return 0

@@ -337,8 +337,8 @@ def write_plots(outdir: str | Path, rows: dict, summary: dict) -> list[Path]:
     ax.set_ylabel("f [Hz]")
     no_offset(ax, "y")
     ax.set_title(f"left pad force F_Bx spectrogram (dominant "
-                 f"{summary.get('brake_force_dominant_frequency_hz', float('nan')):.1f} Hz; corner yaw "
-                 f"{summary.get('dominant_frequency_hz', float('nan')):.1f} Hz)", fontsize=9)
+                 f"{summary.get('pad_force_dominant_frequency_hz', float('nan')):.1f} Hz; corner yaw "
+                 f"{summary.get('corner_yaw_dominant_frequency_hz', float('nan')):.1f} Hz)", fontsize=9)
     save(fig, "spectrogram.png", {"frequency_axes": [0]})
 
     FN = np.asarray(rows["F_N"])

@@ -52,22 +52,23 @@ SUMMARY_FIELDS = {
     "rhs_evaluations": ("", "evaluations of the force/flux user functions", _NO),
     "frame_mode_hz": ("Hz", "second asymmetric in-plane frame mode with the magnets attracted (the "
                       "'28 Hz' corner-yaw mode)", _NO),
-    "dominant_frequency_hz": ("Hz", "frequency of the largest spectral peak (2-200 Hz) of the corner "
-                              "yaw angle psi with the largest oscillation, from where its envelope "
-                              "exceeds half its maximum", _OSC),
-    "brake_force_dominant_frequency_hz": ("Hz", "the same for the pad force F_Bx with the larger "
-                                          "oscillation", _OSC),
+    "corner_yaw_dominant_frequency_hz": ("Hz", "frequency of the largest spectral peak (2-200 Hz) of "
+                                         "the corner yaw angle psi with the largest oscillation, from "
+                                         "where its envelope exceeds half its maximum", _OSC),
+    "pad_force_dominant_frequency_hz": ("Hz", "the same for the pad force F_Bx (left or right) with the "
+                                        "larger oscillation", _OSC),
     "brake_force_mean_N": ("N", "mean of F_brake over the analysis window", _NO),
-    "brake_force_peak_to_peak_N": ("N", "max - min of F_brake over the analysis window: includes the "
-                                   "quasi-static rise of the force as the train slows; NOT a vibration "
-                                   "amplitude", _NO),
+    "brake_force_range_N": ("N", "max - min of F_brake over the analysis window: includes the "
+                            "quasi-static rise of the force as the train slows; NOT a vibration "
+                            "amplitude", _NO),
     "pad_force_max_oscillation_amplitude_N": ("N", "largest amplitude of the oscillation of a pad force "
                                               "about its slowly varying mean (envelope, 0.2 s window)",
                                               _OSC),
     "brake_force_max_oscillation_amplitude_N": ("N", "the same for the total brake force F_brake (the "
                                                 "antisymmetric modes barely show in the sum)", _OSC),
-    "max_corner_yaw_amplitude_rad": ("rad", "largest amplitude of the corner yaw oscillation about its "
-                                     "slowly varying mean, over the four corners", _OSC),
+    "corner_yaw_max_oscillation_amplitude_rad": ("rad", "largest amplitude of the corner yaw oscillation "
+                                                 "about its slowly varying mean, over the four corners",
+                                                 _OSC),
     "corner_yaw_floor_amplitude_rad": ("rad", "level of the corner-yaw envelope before any growth "
                                        "(what the disturbance alone gives)", _OSC),
     "stick_share": ("", "share of (element, output row) pairs in stick, |v_rel| < 2 eps_v", _NO),
@@ -82,8 +83,9 @@ SUMMARY_FIELDS = {
                                 "growth", _OSC),
     "vibration_max_growth_rate_per_s": ("1/s", "largest growth rate d ln(amplitude)/dt of the "
                                         "corner-yaw oscillation (linear theory: Re lambda)", _OSC),
-    "energy_input_J": ("J", "work of the contact forces on the moving magnets over the run (E_mech at "
-                       "the end)", _NO),
+    "contact_work_on_frame_J": ("J", "work of the contact forces (friction and magnetic lateral force) "
+                                "on the moving magnets over the run, E_mech at the end (> 0: energy fed "
+                                "into the frame motion)", _NO),
     "attraction_total_mean_N": ("N", "mean total normal force of all elements over the analysis window",
                                 _NO),
     "linear_stability": ("", "quasi-steady states along the run's velocities: max Re lambda [1/s], the "

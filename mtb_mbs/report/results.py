@@ -173,13 +173,13 @@ def summarize(res, rows: dict) -> dict:
         "rhs_evaluations": int(res.n_eval),
         "frame_mode_hz": float(res.model.frame_mode_hz),
         # dominant frequency of the vibration (corner yaw) and of the pad (brake) force F_Bx
-        "dominant_frequency_hz": f_dom,
-        "brake_force_dominant_frequency_hz": f_pad,
+        "corner_yaw_dominant_frequency_hz": f_dom,
+        "pad_force_dominant_frequency_hz": f_pad,
         "brake_force_mean_N": float(np.mean(Fb)),
-        "brake_force_peak_to_peak_N": float(np.max(Fb) - np.min(Fb)),
+        "brake_force_range_N": float(np.max(Fb) - np.min(Fb)),
         "pad_force_max_oscillation_amplitude_N": float(env_F.max()),
         "brake_force_max_oscillation_amplitude_N": float(envelope(t, Fb, 0.2)[1].max()) if len(t) > 1 else 0.0,
-        "max_corner_yaw_amplitude_rad": amp_psi,
+        "corner_yaw_max_oscillation_amplitude_rad": amp_psi,
         "stick_share": stick,
         "vibrations_grow": grows,
         # where the corner-yaw envelope starts its uninterrupted growth, where it peaks, and
@@ -190,7 +190,7 @@ def summarize(res, rows: dict) -> dict:
         "vibration_growth_factor": ve.growth_factor,
         "vibration_max_growth_rate_per_s": ve.max_growth_rate_per_s,
         "corner_yaw_floor_amplitude_rad": ve.floor,
-        "energy_input_J": float(rows["E_mech"][-1]),
+        "contact_work_on_frame_J": float(rows["E_mech"][-1]),
         "attraction_total_mean_N": float(np.mean(rows["F_N"][sl].sum(axis=(1, 2)))),
         # quasi-steady states along the manoeuvre's velocity range (full Jacobian incl. fluxes)
         "linear_stability": lin_table,

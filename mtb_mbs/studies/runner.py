@@ -169,7 +169,7 @@ def _simulate(study: Study, variant: Variant) -> dict:
     t0 = time.perf_counter()
     res = run(sc, progress=False)
     s = summarize(res, res.rows)
-    keys = ("dominant_frequency_hz", "max_corner_yaw_amplitude_rad", "vibrations_grow",
+    keys = ("corner_yaw_dominant_frequency_hz", "corner_yaw_max_oscillation_amplitude_rad", "vibrations_grow",
             "vibration_onset_velocity_kmh", "pad_force_max_oscillation_amplitude_N", "real_time_factor",
             "linearly_unstable_velocities_kmh")
     out = {k: s.get(k) for k in keys}

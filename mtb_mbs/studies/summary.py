@@ -59,8 +59,8 @@ def summary_row(study: Study, r: dict) -> dict:
         "params_hash": r["params_hash"],
     }
     if study.any_simulation:
-        row.update({"sim_dominant_frequency_hz": sim.get("dominant_frequency_hz"),
-                    "sim_max_yaw_amplitude_rad": sim.get("max_corner_yaw_amplitude_rad"),
+        row.update({"sim_dominant_frequency_hz": sim.get("corner_yaw_dominant_frequency_hz"),
+                    "sim_max_yaw_amplitude_rad": sim.get("corner_yaw_max_oscillation_amplitude_rad"),
                     "sim_vibrations_grow": sim.get("vibrations_grow")})
     if r.get("status") == "error":
         row["error"] = r.get("error")
