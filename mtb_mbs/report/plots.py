@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import io
 import json
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -216,7 +217,7 @@ def write_plots(outdir: str | Path, rows: dict, summary: dict) -> list[Path]:
     verdict = summary.get("stability_verdict")
     axs[0].set_title("corner yaw angles (coordinates of the corner-yaw frame mode, "
                      f"{summary.get('frame_mode_hz', float('nan')):.1f} Hz)"
-                     + (f"\n{verdict}" if verdict else ""), fontsize=9 if verdict else 10)
+                     + ("\n" + textwrap.fill(verdict, 120) if verdict else ""), fontsize=8 if verdict else 10)
     axs[0].legend(loc="upper right", fontsize=7, ncol=4)
     axs[1].set_ylabel(f"ψ − mean [{uname}]")
     axs[1].set_ylim(-lim, lim)
@@ -239,7 +240,7 @@ def write_plots(outdir: str | Path, rows: dict, summary: dict) -> list[Path]:
         if tm is not None:
             for a in axs[:3]:
                 a.axvline(tm, color=style[0], ls=style[1], lw=1.0, label=label if a is ax else None)
-    ax.legend(loc="lower right", fontsize=7)
+    ax.legend(loc="upper left", fontsize=7, ncol=2)
     for a in axs[:3]:
         a.set_xlabel("t [s]")
         a.grid(True, which="both" if a is ax else "major", alpha=0.5 if a is ax else 1.0)
