@@ -223,3 +223,24 @@ sys.stderr.write("\n".join(native_messages(cap.text)))
     assert r.stdout == "python table row\n"                       # only Python's own output on stdout
     assert "LAPACK routine DGEHRD rejected argument 2" in r.stderr and "DYNAMIC" not in r.stderr
     assert native_messages("") == [] and native_messages("hello\n") == ["native library output: hello"]
+
+
+def test_an_interrupt_inside_compiled_code_counts_as_an_interrupt(tmp_path):
+    """numba turns a KeyboardInterrupt inside a compiled call into SystemError (cause: the
+    interrupt); the result set treats it as the interrupt it is."""
+    from mtb_mbs.output import Interrupted
+    from mtb_mbs.output.interrupts import caused_by_interrupt
+
+    def numba_like():
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as ki:
+            raise SystemError("returned a result with an exception set") from ki
+
+    out = tmp_path / "out"
+    with pytest.raises(Interrupted, match="nothing was written"):
+        with ResultSet(out, kind="test") as rs:
+            _write(rs, {"a": "1"})
+            numba_like()
+    assert not out.exists() and _siblings(out) == []
+    assert not caused_by_interrupt(ValueError("x")) and caused_by_interrupt(KeyboardInterrupt())

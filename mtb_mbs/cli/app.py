@@ -98,6 +98,7 @@ def run_command(args) -> int:
     """Run a parsed command; map every expected failure to one line on stderr and an exit code."""
     from mtb_mbs.model.params import ParameterError
     from mtb_mbs.output import native_messages, native_stdout_captured
+    from mtb_mbs.output.interrupts import caused_by_interrupt
     from mtb_mbs.output.result_set import WRITE_FAULTS
 
     code = None
@@ -116,7 +117,11 @@ def run_command(args) -> int:
             code = 2
         except Exception as exc:
             ec = getattr(exc, "exit_code", None)
-            if isinstance(ec, int) and _is_ours(exc):
+            if caused_by_interrupt(exc):     # Ctrl-C inside a compiled (numba) call: a SystemError
+                _close_progress_bars()
+                print("mtb-mbs: interrupted", file=sys.stderr)
+                code = 130
+            elif isinstance(ec, int) and _is_ours(exc):
                 _error(str(exc))
                 code = ec
             elif isinstance(exc, ValueError) and _is_ours(exc):

@@ -25,6 +25,19 @@ class InterruptFlag:
 _ACTIVE: list[InterruptFlag] = []
 
 
+def caused_by_interrupt(exc: BaseException | None) -> bool:
+    """True if ``exc`` is a KeyboardInterrupt or was raised because of one: a signal that arrives
+    inside a compiled numba call surfaces as ``SystemError`` ("returned a result with an
+    exception set") whose cause chain ends in the KeyboardInterrupt."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
 def interrupt_requested() -> bool:
     """True inside :func:`interrupts_deferred` once SIGINT/SIGTERM arrived (for step callbacks)."""
     return any(f.requested for f in _ACTIVE)

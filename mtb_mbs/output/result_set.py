@@ -48,6 +48,7 @@ import threading
 from pathlib import Path
 
 from mtb_mbs.output.atomic import atomic_write_bytes
+from mtb_mbs.output.interrupts import caused_by_interrupt
 
 MANIFEST = "MANIFEST.json"
 FORMAT = "mtb-mbs-result-set/1"
@@ -486,11 +487,11 @@ class ResultSet:
                     self._discard()
                     raise OutputError(self._fault_message(exc)) from None
                 return False
-            if self.resume and (issubclass(et, KeyboardInterrupt) or issubclass(et, (OSError, OutputError))):
+            if self.resume and (issubclass(et, (KeyboardInterrupt, OSError, OutputError)) or caused_by_interrupt(ev)):
                 pass            # keep the partial work for the rerun
             else:
                 self._discard()
-            if issubclass(et, KeyboardInterrupt) and not isinstance(ev, Interrupted):
+            if (issubclass(et, KeyboardInterrupt) or caused_by_interrupt(ev)) and not isinstance(ev, Interrupted):
                 raise Interrupted(self._state_message()) from None
             if issubclass(et, OSError) and not isinstance(ev, OutputError) and self._is_write_fault(ev):
                 raise OutputError(self._fault_message(ev)) from None
