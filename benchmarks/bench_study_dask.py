@@ -119,7 +119,7 @@ def main(argv=None) -> int:
 
     for k in (1, 2):
         t0 = time.perf_counter()
-        cluster = LocalCluster(n_workers=k, threads_per_worker=1, processes=True, dashboard_address=None,
+        cluster = LocalCluster(n_workers=k, threads_per_worker=1, processes=True, dashboard_address=":0",
                                silence_logs=logging.ERROR)
         client = Client(cluster, set_as_default=False)
         t_start = time.perf_counter() - t0

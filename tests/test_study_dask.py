@@ -79,7 +79,7 @@ def test_a_killed_worker_loses_and_duplicates_nothing(tmp_path, monkeypatch):
     reference = S.run_study(st, tmp_path / "serial", progress=False, plots=False)
 
     writes = _count_writes(monkeypatch)
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
                            silence_logs=logging.ERROR)
     client = Client(cluster, set_as_default=False)
     box = {}
@@ -186,7 +186,7 @@ def test_a_lost_scheduler_is_one_clear_error_and_the_rerun_resumes(tmp_path, cap
     path = tmp_path / "slow.toml"
     path.write_text(textwrap.dedent(SLOW))
     st = S.load_study(path)
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
                            silence_logs=logging.CRITICAL)
     box = {}
 

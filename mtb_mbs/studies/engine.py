@@ -108,7 +108,7 @@ def _connect(engine: Engine, n_items: int):
                                    "and workers with `dask worker ADDRESS` (README)") from None
         return client, None
     cluster = LocalCluster(n_workers=max(1, min(engine.jobs, n_items)), threads_per_worker=1,
-                           processes=True, dashboard_address=None, silence_logs=logging.CRITICAL)
+                           processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL)
     try:
         client = Client(cluster, set_as_default=False)
     except BaseException:
