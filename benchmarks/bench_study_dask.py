@@ -20,7 +20,10 @@ apart):
   result, the client's atomic write) — from the 1-worker run, where it is not
   hidden by the other worker;
 * round trip of an empty task through the same engine (1 worker): the
-  scheduler's floor.
+  scheduler's floor;
+* to tell the engine's loss from CPU contention: the workers' busy fraction
+  (Σ task time / (k · wall)) and the slowdown of one task at 2 workers against
+  1 worker (1.0 when two cores are free; > 1 when other processes share them).
 
 The machine is shared: the load average (``uptime``) before and after is
 printed with the numbers; numbers under load are noisy (efficiency suffers
@@ -140,18 +143,26 @@ def main(argv=None) -> int:
             client.close()
             cluster.close()
         over = (k * wall - compute) / n
+        busy = compute / (k * wall)
         out[f"dask{k}"] = {"wall_s": wall, "rate_per_s": n / wall, "task_compute_s": compute / n,
-                           "overhead_per_task_ms": 1e3 * over, "cluster_start_s": t_start,
+                           "overhead_per_task_ms": 1e3 * over, "busy_fraction": busy,
+                           "cluster_start_s": t_start,
                            "worker_warmup_s": t_warm}
         print(f"dask, {k} worker{'s' if k > 1 else ''}: {n} variants in {wall:.2f} s = {n / wall:.2f} variants/s "
-              f"(task {1e3 * compute / n:.1f} ms, overhead {1e3 * over:.2f} ms/task; cluster start {t_start:.1f} s, "
+              f"(task {1e3 * compute / n:.1f} ms, overhead {1e3 * over:.2f} ms/task, workers busy {100 * busy:.0f} %; "
+              f"cluster start {t_start:.1f} s, "
               f"worker warm-up {t_warm:.1f} s)")
     eff = out["dask2"]["rate_per_s"] / (2 * out["dask1"]["rate_per_s"])
     out["efficiency_2_workers"] = eff
     out["speedup_2_vs_serial"] = out["dask2"]["rate_per_s"] / out["serial"]["rate_per_s"]
     out["load_after"] = uptime()
+    slow = out["dask2"]["task_compute_s"] / out["dask1"]["task_compute_s"]
+    out["task_slowdown_2_vs_1"] = slow
     print(f"efficiency at 2 workers: {100 * eff:.0f} % (target >= 80 %: {'OK' if eff >= 0.8 else 'MISSED'}); "
           f"2 workers vs serial: x{out['speedup_2_vs_serial']:.2f}")
+    print(f"  of which the engine: workers busy {100 * out['dask2']['busy_fraction']:.0f} % of the wall time at 2 "
+          f"workers; CPU contention: a task took x{slow:.2f} as long with 2 workers as with 1 "
+          f"(x1.00 on an idle machine with 2 free cores)")
     print(f"load before: {load_before}")
     print(f"load after:  {out['load_after']}")
     if args.json:
