@@ -452,3 +452,33 @@ def test_growing_samples_are_a_subset_of_the_unstable_ones(tmp_path):
     lam = [P.growth_exponent(r["v_kmh"], r["max_real"], 1.5) for r in rs]
     assert res.montecarlo["designs"][0]["growth"]["n_growing"] == sum(x > np.log(20.0) for x in lam)
     assert any(x > 0 for x in lam)
+
+
+@pytest.mark.slow
+def test_full_model_samples_lose_stability_through_the_corner_yaw_mode(tmp_path):
+    """Full model, contaminated-rail Stribeck law with a scattered sliding level μ_k: the lower
+    μ_k, the larger the static-to-kinetic drop and max Re λ (docs/model.md §6: S = |μ'|v/μ);
+    the samples that lose stability do so through the 28 Hz corner-yaw mode, named by shape."""
+    path = write(tmp_path, """
+        [study]
+        model = "full"
+        velocities_kmh = {from = 30.0, to = 2.0, n = 15}
+        [params]
+        friction.characteristic = "custom"
+        friction.custom = {law = "stribeck", mu_s = 0.25, mu_k = 0.05, v_s_kmh = 10.0, exponent = 2.0}
+        [sample]
+        n = 8
+        seed = 5
+        [sample.dist]
+        friction.custom.mu_k = {dist = "uniform", low = 0.04, high = 0.14}
+    """)
+    res = S.run_study(S.load_study(path), tmp_path / "out", progress=False, plots=False)
+    d = res.montecarlo["designs"][0]
+    assert 0 < d["probability"][0]["n_unstable"] < 8
+    assert [m["mode"] for m in d["unstable_by_mode"]] == ["corner yaw"]
+    assert d["corner_yaw"]["n_unstable"] >= d["unstable_by_mode"][0]["n_unstable"]
+    s = {x["key"]: x for x in d["sensitivity"]}["friction.custom.mu_k"]
+    assert s["spearman_rho"] < -0.8
+    for r in res.variants:
+        for h in r["hopf"]:
+            assert h["mode"] == "corner yaw" and 25.0 < h["freq_hz"] < 31.0

@@ -111,14 +111,6 @@ def make_system(model_name: str, params, **options):
     return make_model(model_name, params, **options)
 
 
-def mode_of(system, eig, k) -> str | None:
-    """Name of the mode of eigenvector k by its shape (None if the system cannot tell)."""
-    if k is None:
-        return None
-    fn = getattr(system, "mode_name_of", None)
-    return None if fn is None else fn(eig.eigvecs[:, k])
-
-
 def oscillatory_velocities(model, v, control: str):
     """The velocities at which the open loop has an oscillatory critical mode, and the others
     in km/h: the control laws of thesis §3.4 are defined relative to that mode (its frequency
@@ -139,7 +131,8 @@ def analyse(model_name: str, params, *, control: str = "none", gain: float | Non
             v_max_kmh: float = 150.0, v_min_kmh: float = 0.5, n: int = 150,
             model_options: dict | None = None) -> dict:
     """The whole analysis as a JSON-able dict (also used by docs/make_figures.py)."""
-    from mtb_mbs.stability import energy_linear_mode, find_hopf_points, velocity_grid_kmh
+    from mtb_mbs.stability import (energy_linear_mode, find_hopf_points, hopf_modes, mode_of,
+                                   velocity_grid_kmh)
     from mtb_mbs.stability.control import (ControlError, check_control, closed_loop_jacobian,
                                            closed_loop_sweep, feedback_gain, linearize,
                                            minimal_gain)
@@ -173,15 +166,7 @@ def analyse(model_name: str, params, *, control: str = "none", gain: float | Non
             lin = linearize(model, vv, x0)
             return closed_loop_jacobian(lin, feedback_gain(lin, control, k))
     hopf = find_hopf_points(model, sweep, jacobian=jac)
-    hopf_rows = []
-    for h in hopf:
-        d = h.as_dict()
-        x0h = model.steady_state(h.v_v) if getattr(model, "steady_state", None) else None
-        if x0h is not None:
-            Jh = system_jacobian(model, x0h, h.v_v) if jac is None else jac(x0h, h.v_v)
-            eh = eigen_of_jacobian(Jh, h.v_v, x0h)
-            d["mode"] = mode_of(model, eh, eh.crit)
-        hopf_rows.append(d)
+    hopf_rows = [dict(h.as_dict(), mode=m) for h, m in zip(hopf, hopf_modes(model, hopf, jacobian=jac))]
     energy = {}
     rows = []
     crit_mode = []

@@ -87,6 +87,13 @@ def mc_table(res) -> str:
             p = "-" if q["p_unstable"] is None else f"{q['p_unstable']:.3f}"
             lines.append(f"  {q['band']:>12}  {p:>6}  [{q['ci_low']:.3f}, {q['ci_high']:.3f}]  "
                          f"{q['n_unstable']}/{q['n']}")
+        if d["corner_yaw"]:
+            q = d["corner_yaw"]
+            lines.append(f"  corner-yaw pair unstable: {q['p_unstable']:.3f} [{q['ci_low']:.3f}, {q['ci_high']:.3f}]  "
+                         f"{q['n_unstable']}/{q['n']}")
+        for q in d["unstable_by_mode"]:
+            lines.append(f"  onset through the {q['mode']} mode: {q['p_unstable']:.3f} "
+                         f"[{q['ci_low']:.3f}, {q['ci_high']:.3f}]  {q['n_unstable']}/{q['n']}")
         for c in d["conditional"]:
             p = "-" if c["p_unstable"] is None else f"{c['p_unstable']:.3f}"
             lines.append(f"  given {c['key']} = {c['value']!r}: {p} [{c['ci_low']:.3f}, {c['ci_high']:.3f}]  "

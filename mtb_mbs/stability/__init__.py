@@ -13,7 +13,7 @@ from mtb_mbs.stability.steady import (ParametricSystem, SteadyStateError,
 from mtb_mbs.stability.jacobian import jacobian_fd, system_jacobian
 from mtb_mbs.stability.eigen import eigen_analysis, EigenResult, critical_pair
 from mtb_mbs.stability.hopf import (HopfPoint, SweepResult, velocity_sweep,
-                                    find_hopf_points, velocity_grid_kmh)
+                                    find_hopf_points, velocity_grid_kmh, mode_of, hopf_modes)
 from mtb_mbs.stability.energy import (EnergySplit, energy_linear_mode,
                                       energy_per_cycle, energy_sweep)
 from mtb_mbs.stability.timesim import SimResult, simulate, limit_cycle_stats
@@ -30,7 +30,7 @@ from mtb_mbs.stability.two_parameter import (HopfCurve, HopfCurveError, HopfFold
 __all__ = [
     "ParametricSystem", "SteadyStateError", "quasi_steady_state", "steady_branch",
     "jacobian_fd", "system_jacobian", "eigen_analysis", "EigenResult", "critical_pair",
-    "HopfPoint", "SweepResult", "velocity_sweep", "find_hopf_points",
+    "HopfPoint", "SweepResult", "velocity_sweep", "find_hopf_points", "mode_of", "hopf_modes",
     "velocity_grid_kmh",
     "EnergySplit", "energy_linear_mode", "energy_per_cycle", "energy_sweep",
     "SimResult", "simulate", "limit_cycle_stats",

@@ -143,3 +143,30 @@ def find_hopf_points(system, sweep: SweepResult | None = None, *,
         pts.append(HopfPoint(v_v=float(v_h), freq_hz=e.crit_freq_hz, kind=kind))
     sweep.hopf = pts
     return pts
+
+
+def mode_of(system, eig: EigenResult, k: int | None = None) -> str | None:
+    """Name of the mode of eigenvector k (default: the critical pair) by its shape, for systems
+    that can tell (``system.mode_name_of(vec)``, e.g. the full model: "corner yaw",
+    "symmetric yaw", "longitudinal", "lateral"); None for the others."""
+    k = eig.crit if k is None else k
+    fn = getattr(system, "mode_name_of", None)
+    if fn is None or k is None:
+        return None
+    return fn(eig.eigvecs[:, k])
+
+
+def hopf_modes(system, hopf, *, jacobian=None) -> list:
+    """The mode (:func:`mode_of`) of the critical pair at every Hopf point, from the
+    quasi-steady state there; None where the system cannot tell or has no steady state."""
+    out = []
+    for h in hopf:
+        if getattr(system, "steady_state", None) is None:
+            out.append(None)
+            continue
+        x0 = system.steady_state(h.v_v)
+        J = system_jacobian(system, x0, h.v_v) if jacobian is None else jacobian(x0, h.v_v)
+        e = eigen_of_jacobian(J, h.v_v, x0)
+        out.append(mode_of(system, e, e.crit))
+    return out
+

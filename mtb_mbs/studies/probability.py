@@ -39,6 +39,10 @@ failed samples are counted, n_failed, and left out):
   its values) and corrected for the bias (B − 1)/(n − 1) that the estimator
   has for an X without influence: S₁ = (η² − b)/(1 − b), η² the binned
   correlation ratio, b = (B − 1)/(n − 1).
+* **Mode by shape** (models that name their modes, i.e. the full model): the
+  share of samples that lose stability through each mode ("corner yaw", ...),
+  the mode of a sample's first onset Hopf point; and P(the corner-yaw pair,
+  tracked by shape, is unstable somewhere), ``corner_yaw``.
 * **Conditional probability** for each value of a choice parameter (e.g. weld
   formations yes/no): P(unstable | value) with its interval, so that another
   frequency p(value) than the sampled one re-weights the result,
@@ -279,6 +283,27 @@ def montecarlo_summary(study: Study, results: list[dict]) -> dict:
             lo, hi = binomial_interval(sum(sims), len(sims), conf, method)
             sim = {"n": len(sims), "n_growing": sum(sims), "p_growing": sum(sims) / len(sims),
                    "ci_low": lo, "ci_high": hi}
+        # which mode loses stability: the mode (by shape) of each unstable sample's first onset
+        # Hopf point (the full model names them; "unstable at the highest velocity": no onset)
+        by_mode: dict = {}
+        for r, u in zip(ok, overall):
+            if u:
+                loss = [h for h in r.get("hopf", []) if h["kind"] == "loss"]
+                m = (loss[0].get("mode") or "unnamed") if loss else "unstable at the highest velocity"
+                by_mode[m] = by_mode.get(m, 0) + 1
+        modes = []
+        if any(m not in ("unnamed", "unstable at the highest velocity") for m in by_mode):
+            for m, k in sorted(by_mode.items(), key=lambda x: (-x[1], x[0])):
+                lo, hi = binomial_interval(k, n, conf, method)
+                modes.append({"mode": m, "n": n, "n_unstable": k, "p_unstable": float(k / n),
+                              "ci_low": lo, "ci_high": hi})
+        # the corner-yaw pair (tracked by shape) unstable anywhere in the range
+        cy = [r.get("corner_yaw_real") for r in ok]
+        corner_yaw = None
+        if n and all(c is not None for c in cy):
+            k = sum(any(x is not None and x > 0 for x in c) for c in cy)
+            lo, hi = binomial_interval(k, n, conf, method)
+            corner_yaw = {"n": n, "n_unstable": k, "p_unstable": float(k / n), "ci_low": lo, "ci_high": hi}
         hopf = [(r["sample"], h) for r in ok for h in r.get("hopf", [])]
         unstable = [r for r, u in zip(ok, overall) if u]
         y = np.array([r["max_real_overall"] for r in ok], float)
@@ -293,6 +318,8 @@ def montecarlo_summary(study: Study, results: list[dict]) -> dict:
             "failed": [r["name"] for r in rs if r.get("status") != "ok"],
             "probability": probs,
             "conditional": cond,
+            "unstable_by_mode": modes,
+            "corner_yaw": corner_yaw,
             "simulation": sim,
             "growth": growth,
             "hopf_onset_v_kmh": _quantiles([h["v_kmh"] for _, h in hopf if h["kind"] == "loss"]),
@@ -300,8 +327,8 @@ def montecarlo_summary(study: Study, results: list[dict]) -> dict:
             "hopf_onset_freq_hz": _quantiles([h["freq_hz"] for _, h in hopf if h["kind"] == "loss"]),
             "critical_freq_hz": _quantiles([r["freq_at_max_real_hz"] for r in unstable]),
             "max_real_per_s": _quantiles(y),
-            "hopf_points": [{"sample": i, "kind": h["kind"], "v_kmh": h["v_kmh"], "freq_hz": h["freq_hz"]}
-                            for i, h in hopf],
+            "hopf_points": [{"sample": i, "kind": h["kind"], "v_kmh": h["v_kmh"], "freq_hz": h["freq_hz"],
+                             "mode": h.get("mode")} for i, h in hopf],
             "sensitivity": sorted(sens, key=lambda s: -abs(s["spearman_rho"] or 0.0)),
         })
     if len(study.designs) > 1:
@@ -362,7 +389,7 @@ def write_montecarlo(res, mc: dict, *, plots: bool = True, progress: bool = Fals
     jobs = [("probability.csv", lambda: atomic_write_text(out / "probability.csv", _csv(prob))),
             ("hopf_points.csv", lambda: atomic_write_text(
                 out / "hopf_points.csv",
-                _csv(hopf) if hopf else "design,sample,kind,v_kmh,freq_hz\n")),
+                _csv(hopf) if hopf else "design,sample,kind,v_kmh,freq_hz,mode\n")),
             ("sensitivity.csv", lambda: atomic_write_text(out / "sensitivity.csv", _csv(sens)))]
     if cond:
         jobs.append(("conditional.csv", lambda: atomic_write_text(out / "conditional.csv", _csv(cond))))

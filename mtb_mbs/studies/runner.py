@@ -2,12 +2,14 @@
 simulation), atomic per-variant result files and resume.
 
 Per variant (``run_study``): quasi-steady states and eigenvalues over the
-velocities (reduced models: ``mtb_mbs.stability.velocity_sweep`` and
-``find_hopf_points`` (Brent-refined); full model: ``mtb_mbs.mbs.linearize.velocity_sweep``,
-28 states incl. the fluxes, Hopf points at the sign changes of Re λ_crit
-between grid points refined by Brent's method), the frame mode, its pivots and the attraction from
-``mtb_mbs.model.derived``, the corner-yaw pair tracked by shape (``corner_yaw_track``), and optionally ``mtb_mbs.mbs.simulate.run`` of a scenario
-with the variant's parameters (summary by ``mtb_mbs.report.results.summarize``).
+velocities and the Hopf points (Brent-refined), all through the stability
+toolkit (``mtb_mbs.stability.velocity_sweep``, ``find_hopf_points``) for the
+reduced models and the full model alike (``mtb_mbs.mbs.full_system.FullSystem``:
+28 states incl. the fluxes, the Exudyn model's equations with the exact
+Jacobian), the mode of every Hopf point and the corner-yaw pair by their shape,
+the frame mode and the attraction from ``mtb_mbs.model.derived``, and
+optionally ``mtb_mbs.mbs.simulate.run`` of a scenario with the variant's
+parameters (summary by ``mtb_mbs.report.results.summarize``).
 Each result goes atomically to ``out_dir/variants/<name>-<params_hash>.json``
 as soon as it is finished; a rerun loads finished variants whose parameter
 hash and study settings match, and recomputes missing or damaged files.
@@ -103,58 +105,42 @@ def corner_yaw_track(system, v_m_s, x0s, jacobians=None):
     return re, fr
 
 
+def _toolkit_sweep(system, study: Study, flux) -> dict:
+    """Quasi-steady states, eigenvalues and Brent-refined Hopf points over the study's
+    velocities (mtb_mbs.stability) with the mode of the critical pair at every Hopf point by
+    its shape (``mode``; None where the system cannot tell), and the corner-yaw pair tracked by
+    shape (:func:`corner_yaw_track`)."""
+    from mtb_mbs.stability import find_hopf_points, hopf_modes, velocity_sweep
+
+    v = np.asarray(study.velocities_kmh) * KMH
+    sw = velocity_sweep(system, v)
+    hopf = find_hopf_points(system, sw, tol_kmh=HOPF_TOL_KMH) if len(v) > 1 else []
+    cy_re, cy_f = corner_yaw_track(system, v, sw.x0)
+    return {"max_real": sw.max_real, "freq_hz": sw.freq_hz, "crit_real": sw.crit_real,
+            "crit_freq_hz": sw.crit_freq_hz, "steady_flux_Wb": flux(sw.x0),
+            "hopf": [dict(h.as_dict(), mode=m) for h, m in zip(hopf, hopf_modes(system, hopf))],
+            "eigvals": np.asarray(sw.eigvals), "corner_yaw_real": cy_re, "corner_yaw_freq_hz": cy_f}
+
+
 def _reduced_sweep(study: Study, p: BrakeParams) -> dict:
     from mtb_mbs.reduced import make_model
-    from mtb_mbs.stability import find_hopf_points, velocity_sweep
 
     opts = dict(study.model_options)
     if study.model in ("frame", "corner"):     # the parameter set decides (friction.lateral)
         opts["lateral_friction"] = bool(p.friction.lateral)
     model = make_model(study.model, p, **opts)
-    v = np.asarray(study.velocities_kmh) * KMH
-    sw = velocity_sweep(model, v)
-    hopf = find_hopf_points(model, sw) if len(v) > 1 else []
     if model.flux_index is None:       # frame: four fluxes, mean per magnet
-        flux = np.abs(sw.x0[:, 8:12]).mean(axis=1)
-    else:
-        flux = np.abs(sw.x0[:, model.flux_index])
-    cy_re, cy_f = corner_yaw_track(model, v, sw.x0)
-    return {"max_real": sw.max_real, "freq_hz": sw.freq_hz, "crit_real": sw.crit_real,
-            "crit_freq_hz": sw.crit_freq_hz, "steady_flux_Wb": flux,
-            "hopf": [h.as_dict() for h in hopf], "eigvals": np.asarray(sw.eigvals),
-            "corner_yaw_real": cy_re, "corner_yaw_freq_hz": cy_f}
+        return _toolkit_sweep(model, study, lambda x0: np.abs(x0[:, 8:12]).mean(axis=1))
+    return _toolkit_sweep(model, study, lambda x0: np.abs(x0[:, model.flux_index]))
 
 
 def _full_sweep(study: Study, p: BrakeParams) -> dict:
-    from scipy.optimize import brentq
+    """The full 28-state model through the same toolkit: mbs.full_system.FullSystem, the Exudyn
+    model's equations with the exact Jacobian (no Exudyn assembly per variant); steady flux:
+    mean |φ| of the four magnets."""
+    from mtb_mbs.mbs.full_system import FullSystem
 
-    from mtb_mbs.mbs import linearize as lin
-    from mtb_mbs.mbs.assembly import Drive, build_model
-
-    v = np.asarray(study.velocities_kmh) * KMH
-    model = build_model(p, Drive(v0_m_s=float(v[0]), u_on_V=float(p.supply.u_B_V)))
-    ls = lin.velocity_sweep(model, v, float(p.supply.u_B_V))
-    ev0 = np.array([l.eigenvalues[0] for l in ls])
-    crit = np.array([l.critical for l in ls])
-    out = {"max_real": ev0.real, "freq_hz": np.abs(ev0.imag) / (2 * np.pi), "crit_real": crit.real,
-           "crit_freq_hz": np.array([l.critical_frequency_hz for l in ls]),
-           "steady_flux_Wb": np.array([np.abs(l.x0[24:28]).mean() for l in ls]),
-           "eigvals": np.array([l.eigenvalues for l in ls])}
-    from mtb_mbs.mbs.full_system import FullSystem   # mode identity by shape (same equations)
-    out["corner_yaw_real"], out["corner_yaw_freq_hz"] = corner_yaw_track(
-        FullSystem(p), v, [l.x0 for l in ls], [l.A for l in ls])
-    out["hopf"] = _interp_hopf(np.asarray(study.velocities_kmh), out["crit_real"], out["crit_freq_hz"])
-    u = float(p.supply.u_B_V)
-    for h in out["hopf"]:       # refine by Brent's method, as stability.find_hopf_points does
-        j = h.pop("_j")
-        g = lambda vv: lin.linearize(model, vv, u, ls[j].x0).critical.real  # noqa: E731
-        try:
-            vh = brentq(g, v[j + 1], v[j], xtol=0.2 * HOPF_TOL_KMH * KMH)
-            lh = lin.linearize(model, vh, u, ls[j].x0)
-        except (RuntimeError, ValueError):
-            continue                # keep the interpolated point
-        h.update(v_kmh=float(vh / KMH), freq_hz=float(lh.critical_frequency_hz))
-    return out
+    return _toolkit_sweep(FullSystem(p), study, lambda x0: np.abs(x0[:, 24:28]).mean(axis=1))
 
 
 def _simulate(study: Study, variant: Variant) -> dict:

@@ -69,7 +69,7 @@ MODELS = ("minimal", "frame", "corner", "full")
 STUDY_KEYS = ("name", "description", "model", "velocities_kmh", "base_scenario", "simulate",
               "model_options")
 TOP_KEYS = ("study", "params", "variant", "grid", "sample")
-FORMAT = 4                      # version of the variant result files (3: no timings in them; 4: corner-yaw pair by shape, pivots)
+FORMAT = 5                      # version of the variant result files (3: no timings in them; 4: corner-yaw pair by shape, pivots; 5: full model by FullSystem, Hopf modes)
 V_MAX_KMH = 400.0
 N_V_MAX = 2000
 HOPF_TOL_KMH = 0.01             # Hopf points of the full model refined to this (Brent)
