@@ -482,3 +482,11 @@ def test_full_model_samples_lose_stability_through_the_corner_yaw_mode(tmp_path)
     for r in res.variants:
         for h in r["hopf"]:
             assert h["mode"] == "corner yaw" and 25.0 < h["freq_hz"] < 31.0
+
+
+def test_spearman_interval_holds_the_estimate_at_perfect_correlation():
+    x = np.arange(10.0)
+    for y in (x ** 3, -x):
+        s = P.spearman(x, y)
+        assert abs(s["spearman_rho"]) == pytest.approx(1.0)
+        assert s["rho_ci_low"] <= s["spearman_rho"] <= s["rho_ci_high"]

@@ -144,8 +144,8 @@ def spearman(x, y, confidence: float = 0.95) -> dict:
     rho = float(r.statistic)
     z = _z(confidence) * 1.06 / math.sqrt(n - 3)
     at = math.atanh(min(max(rho, -0.999999), 0.999999))
-    return {"spearman_rho": rho, "rho_ci_low": math.tanh(at - z), "rho_ci_high": math.tanh(at + z),
-            "p_value": float(r.pvalue)}
+    return {"spearman_rho": rho, "rho_ci_low": min(rho, math.tanh(at - z)),
+            "rho_ci_high": max(rho, math.tanh(at + z)), "p_value": float(r.pvalue)}
 
 
 def first_order_index(x, y, categorical: bool = False) -> float | None:
@@ -500,7 +500,8 @@ def plot_sensitivity(res, mc) -> Path:
         hi = np.array([by[k]["rho_ci_high"] if by[k]["rho_ci_high"] is not None else np.nan for k in keys])
         yy = y + (j - (len(mc["designs"]) - 1) / 2) * w
         ax.barh(yy, r, w * 0.9, label=d["design"])
-        ax.errorbar(r, yy, xerr=[r - lo, hi - r], fmt="none", ecolor="k", capsize=2, lw=1)
+        ax.errorbar(r, yy, xerr=[np.maximum(r - lo, 0.0), np.maximum(hi - r, 0.0)], fmt="none",
+                    ecolor="k", capsize=2, lw=1)
     ax.axvline(0, color="k", lw=0.8)
     ax.set_yticks(y)
     ax.set_yticklabels(keys, fontsize=8)
