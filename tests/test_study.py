@@ -384,7 +384,8 @@ def test_cli_table_json_and_exit_code(tmp_path, capsys):
     assert "bad.toml" in err and "elements.n_e" in err and "Traceback" not in err
 
 
-@pytest.mark.parametrize("name", ["beam_stiffness", "segmentation", "friction", "eddy_currents"])
+@pytest.mark.parametrize("name", ["beam_stiffness", "segmentation", "friction", "eddy_currents",
+                                  "friction_scatter"])
 def test_shipped_studies_validate(name):
     st = S.load_study(ROOT / "studies" / f"{name}.toml")
     assert len(st.variants) >= 3

@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,6 +21,7 @@ from mtb_mbs.studies import runner
 from mtb_mbs.studies.sampling import sample_from_dict
 
 KMH = 1.0 / 3.6
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def write(tmp_path, text, name="mc.toml"):
@@ -490,3 +492,33 @@ def test_spearman_interval_holds_the_estimate_at_perfect_correlation():
         s = P.spearman(x, y)
         assert abs(s["spearman_rho"]) == pytest.approx(1.0)
         assert s["rho_ci_low"] <= s["spearman_rho"] <= s["rho_ci_high"]
+
+
+@pytest.mark.slow
+def test_shipped_friction_scatter_study_and_its_finding(tmp_path):
+    """studies/friction_scatter.toml with 80 of its samples per design (docs/model.md §6.3): the
+    reference brake loses stability in part of the brakings, always through the ≈ 28 Hz corner-yaw
+    mode and inside the field's 2–30 km/h (thesis §3.2); moving the connecting beams (the pivot) to 0.25 m lowers
+    the probability on the same samples (paired interval below 0), stiffer track rods do not raise it."""
+    from mtb_mbs.model.params import read_toml
+
+    path = ROOT / "studies" / "friction_scatter.toml"
+    table = read_toml(path)
+    assert table["sample"]["n"] >= 1000                      # the shipped run
+    table["sample"]["n"] = 80
+    st = S.study_from_dict(table, source=str(path), folder=path.parent)
+    assert [n for n, _ in st.designs] == ["reference", "pivot_0.25m", "stiff_track_rods"]
+    res = S.run_study(st, tmp_path / "out", progress=False, plots=False)
+    mc = res.montecarlo
+    ref = mc["designs"][0]
+    assert ref["n_failed"] == 0 and 0.05 < ref["probability"][0]["p_unstable"] < 0.6
+    assert [m["mode"] for m in ref["unstable_by_mode"]] == ["corner yaw"]
+    for h in ref["hopf_points"]:                 # the onsets (a regain may end through another mode)
+        if h["kind"] == "loss":
+            assert 2.0 < h["v_kmh"] < 30.0 and 26.0 < h["freq_hz"] < 30.0 and h["mode"] == "corner yaw"
+    comp = {c["design"]: c for c in mc["comparison"] if c["band"] == "all"}
+    assert comp["pivot_0.25m"]["ci_high"] < 0
+    assert comp["stiff_track_rods"]["delta"] <= 0
+    # the sliding level decides most: lower mu_k, larger max Re λ
+    s = {x["key"]: x for x in ref["sensitivity"]}
+    assert s["friction.custom.mu_k"]["spearman_rho"] < -0.6
