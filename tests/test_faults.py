@@ -297,3 +297,21 @@ def test_interrupt_of_any_command_with_an_output_directory(cmd, tmp_path):
     assert p.returncode == 130, se
     assert se.strip().splitlines()[-1] == f"mtb-mbs: interrupted: nothing was written, '{out}' was not created"
     assert "Traceback" not in se and not out.exists() and _leftovers(out) == []
+
+
+def test_ctrl_c_inside_a_native_callback_is_an_interrupt(capsys):
+    """Ctrl-C that lands in a C callback (numba unpickling a cached kernel: SystemError caused by
+    the KeyboardInterrupt, seen in the stability sweep) ends as 'interrupted', 130, no traceback."""
+    import argparse
+
+    from mtb_mbs.cli.app import run_command
+
+    def cmd(args):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as ki:
+            raise SystemError("<function _numba_unpickle> returned a result with an exception set") from ki
+
+    assert run_command(argparse.Namespace(func=cmd)) == 130
+    err = capsys.readouterr().err
+    assert err.strip() == "mtb-mbs: interrupted" and "Traceback" not in err

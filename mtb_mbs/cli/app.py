@@ -94,6 +94,19 @@ def _is_ours(exc: BaseException) -> bool:
     return type(exc).__module__.split(".")[0] in ("mtb_mbs", "geometry", "electromagnetics")
 
 
+def _interrupt_in_chain(exc: BaseException) -> KeyboardInterrupt | None:
+    """The KeyboardInterrupt behind an exception, if any: Ctrl-C that arrives inside a C callback
+    (e.g. numba unpickling a cached function) surfaces as SystemError caused by it."""
+    seen = set()
+    e = exc
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return e
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return None
+
+
 def run_command(args) -> int:
     """Run a parsed command; map every expected failure to one line on stderr and an exit code."""
     from mtb_mbs.model.params import ParameterError
@@ -115,7 +128,13 @@ def run_command(args) -> int:
             code = 2
         except Exception as exc:
             ec = getattr(exc, "exit_code", None)
-            if isinstance(ec, int) and _is_ours(exc):
+            ki = _interrupt_in_chain(exc)
+            if ki is not None:
+                _close_progress_bars()
+                detail = str(ki)
+                print("mtb-mbs: interrupted" + (f": {detail}" if detail else ""), file=sys.stderr)
+                code = 130
+            elif isinstance(ec, int) and _is_ours(exc):
                 _error(str(exc))
                 code = ec
             elif isinstance(exc, ValueError) and _is_ours(exc):
