@@ -324,3 +324,21 @@ def test_full_disk_during_a_study_keeps_complete_variant_files(tmp_path, capsys,
         assert 0 < len(files) < 18 and not any(f.name.startswith(".") for f in files)
         for f in files:
             assert json.loads(f.read_text())["complete"] is True
+
+
+def test_ctrl_c_inside_a_native_callback_is_an_interrupt(capsys):
+    """Ctrl-C that lands in a C callback (numba unpickling a cached kernel: SystemError caused by
+    the KeyboardInterrupt, seen in the stability sweep) ends as 'interrupted', 130, no traceback."""
+    import argparse
+
+    from mtb_mbs.cli.app import run_command
+
+    def cmd(args):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as ki:
+            raise SystemError("<function _numba_unpickle> returned a result with an exception set") from ki
+
+    assert run_command(argparse.Namespace(func=cmd)) == 130
+    err = capsys.readouterr().err
+    assert err.strip() == "mtb-mbs: interrupted" and "Traceback" not in err

@@ -70,7 +70,7 @@ STUDY_KEYS = ("name", "description", "model", "velocities_kmh", "base_scenario",
               "model_options")
 TOP_KEYS = ("study", "params", "variant", "grid", "sample")
 FORMAT = 5                      # version of the variant result files (3: no timings in them; 4: corner-yaw pair by shape, pivots;
-                                # 5: the simulation block under the run summary's renamed keys)
+                                # 5: the simulation block under the run summary's renamed keys, full model by FullSystem, Hopf modes)
 V_MAX_KMH = 400.0
 N_V_MAX = 2000
 HOPF_TOL_KMH = 0.01             # Hopf points of the full model refined to this (Brent)
