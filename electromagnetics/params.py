@@ -87,18 +87,39 @@ class MagnetCircuit:
                                         f"{', '.join(MOTIONAL_SPEEDS)}")
 
 
+WIRINGS = ("series_branches", "diagonal", "parallel", "individual")
+REGULATIONS = ("voltage", "current")
+
+
 @dataclass(frozen=True)
 class SupplyCircuit:
-    """Supply of the four coils: two branches 14 and 23 in parallel (MODEL §3).
+    """Supply and wiring of the four coils (MODEL §3; variants: docs/model.md §3).
 
-    u_B - R_w (i14 + i23) = R_b i_b + N (φ̇_k1 + φ̇_k2),  R_b = R_14_ohm or R_23_ohm
-    (coils of the branch plus their own wiring); R_w is the shared wiring.
+    wiring:
+      "series_branches" (reference, thesis Fig. 6): branches 14 and 23, the two coils of a
+          branch in series, the branches in parallel on one supply behind the shared wiring R_w:
+          u_b − R_w (i14 + i23) = R_b i_b + N (φ̇_k1 + φ̇_k2), R_b = R_14_ohm or R_23_ohm
+          (the two coils of the branch plus their own wiring);
+      "diagonal": the same two-branch circuit with branches 13 and 24 (front-left with rear-right);
+      "parallel": all four coils in parallel behind R_w: u − R_w Σ i_k = R_c,k i_k + N φ̇_k;
+      "individual": each magnet on its own supply with its own lead R_w: u_k − R_w i_k = R_c,k i_k + N φ̇_k.
+      The coils are the same in every wiring: R_c,k = R_b(k)/2 (half of its series branch).
+    regulation: "voltage" (reference: the source voltages are u_B) or "current" (a current-regulated
+      chopper per source: u_s = clip(C(s)·(i*_s − i_s), ±voltage_limit_V) with the loop designed for
+      the closed-loop current response i_s/i*_s = ω_c/(s + ω_c), ω_c = 2π·current_bandwidth_hz;
+      i*_s the steady current that u_B drives, so that the steady states do not change).
+    voltage_limit_V: the chopper's output limit |u_s| ≤ U_max (current regulation, and the voltage
+      of active control); with current regulation it must exceed u_B_V.
     """
 
     u_B_V: float = 110.0
     R_w_ohm: float = 0.5
     R_14_ohm: float = 13.0
     R_23_ohm: float = 13.0
+    wiring: str = "series_branches"
+    regulation: str = "voltage"
+    current_bandwidth_hz: float = 100.0
+    voltage_limit_V: float = 220.0
     _section = "supply"
 
     def __post_init__(self):
@@ -106,11 +127,27 @@ class SupplyCircuit:
         _check(self, "R_w_ohm", 0.0, 1e3, lo_open=False)
         _check(self, "R_14_ohm", 0.0, 1e4)
         _check(self, "R_23_ohm", 0.0, 1e4)
+        for key, allowed in (("wiring", WIRINGS), ("regulation", REGULATIONS)):
+            if getattr(self, key) not in allowed:
+                raise ElectromagneticsError(f"supply.{key} = {getattr(self, key)!r}: must be one of "
+                                            f"{', '.join(allowed)}")
+        _check(self, "current_bandwidth_hz", 0.0, 1e4, hi_open=False)
+        _check(self, "voltage_limit_V", 0.0, 1e4, hi_open=False)
+        if self.regulation == "current" and self.voltage_limit_V <= self.u_B_V:
+            raise ElectromagneticsError(f"supply.voltage_limit_V = {self.voltage_limit_V!r}: must be in "
+                                        f"(supply.u_B_V = {self.u_B_V:g}, 1e4] V (the chopper must reach the "
+                                        "steady voltage and have headroom)")
 
     @property
     def branch_resistances(self):
         """(R_14, R_23) in ohm."""
         return (float(self.R_14_ohm), float(self.R_23_ohm))
+
+    @property
+    def coil_resistances(self):
+        """Resistance of each coil (incl. its share of the branch wiring), R_c,k = R_b(k)/2 (4,)."""
+        R14, R23 = self.branch_resistances
+        return (0.5 * R14, 0.5 * R23, 0.5 * R23, 0.5 * R14)
 
 
 def dataclass_fields(cls) -> list[str]:

@@ -117,3 +117,50 @@ def test_core_jacobian_with_contact_options(kinematics, friction, options):
     v, u = 2.0 + rng.random(), 110.0
     Q, phidot, J = mc.rates_and_jacobian(core, q, qd, phi, v, u)
     _assert_matches_differences(core, J, q, qd, phi, v, u)
+
+
+@pytest.mark.parametrize("kinematics", mc.KINEMATICS)
+@pytest.mark.parametrize("supply", [
+    {"supply.wiring": "diagonal"}, {"supply.wiring": "parallel"}, {"supply.wiring": "individual"},
+    {"supply.regulation": "current"}, {"supply.regulation": "current", "supply.wiring": "parallel"},
+    {"supply.regulation": "current", "supply.wiring": "individual", "supply.current_bandwidth_hz": 20.0},
+], ids=["diagonal", "parallel", "individual", "current", "current-parallel", "current-individual"])
+def test_core_jacobian_with_circuit_variants(kinematics, supply):
+    """Wiring and supply regulation (electromagnetics.circuit): the electrical rows and the loop states of a
+    current-regulated supply are mirrored in the analytic Jacobian (8th-order differences); the control
+    offsets of the source voltages enter through control_input_matrix."""
+    p = load_params(overrides=dict(supply, **{"friction.characteristic": "contaminated"}))
+    core = mc.core_from_params(p, kinematics=kinematics)
+    m = 4
+    nx = mc.n_electrical(core) - m
+    rng = np.random.default_rng(zlib.crc32(f"{kinematics}{sorted(supply.items())}".encode()))
+    q, qd, phi = _random_state(rng, m)
+    xe = mc.steady_electrical(core, np.zeros((4, 3)), 1.0, 110.0)[4:] * (1.0 + 0.05 * rng.normal(size=nx))
+    el = np.concatenate([phi, xe])
+    v, u = 2.0 + rng.random(), 110.0
+    Q, rates, J = mc.rates_and_jacobian(core, q, qd, el, v, u)
+    assert J.shape == (4 * m + nx, 7 * m + nx + 2)
+    n = 7 * m + nx
+    x0 = np.concatenate([q.ravel(), qd.ravel(), el, [v, u]])
+    h = np.concatenate([np.full(3 * m, 1e-5), np.full(3 * m, 1e-2), np.full(m, 1e-4),
+                        1e-3 * np.maximum(np.abs(xe), 1e-3), [1e-2, 1.0]])
+
+    def F(x):
+        Qx, px = mc.evaluate_rates(core, x[:3 * m].reshape(m, 3), x[3 * m:6 * m].reshape(m, 3), x[6 * m:n],
+                                   x[n], x[n + 1])
+        return np.concatenate([Qx.ravel(), px])
+
+    Jfd = np.column_stack([d8(F, x0, np.eye(x0.size)[k], h[k]) for k in range(x0.size)])
+    row_scale = np.abs(Jfd).max(axis=1, keepdims=True) + 1e-300
+    np.testing.assert_array_less(np.abs(J - Jfd) / row_scale, 1e-9)
+    # the control offsets: Δu_s adds to the source voltages (voltage regulation), nothing with a chopper
+    B = mc.control_input_matrix(core)
+    ns = B.shape[1]
+    du = 0.5 + rng.random(ns)
+    _, r1 = mc.evaluate_rates(core, q, qd, el, v, np.concatenate([[u], du]))
+    if p.supply.regulation == "voltage":
+        np.testing.assert_allclose(r1 - rates, B @ du, rtol=1e-9, atol=1e-12 * np.abs(rates).max())
+        np.testing.assert_allclose(B.sum(axis=1), J[3 * m:, -1], rtol=1e-12)   # common Δu = Δu_B
+    else:
+        assert np.all(B == 0.0)
+        np.testing.assert_array_equal(r1, rates)

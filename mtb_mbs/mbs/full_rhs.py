@@ -1,11 +1,13 @@
 """Plain right-hand side of the full-frame model (MODEL §5), no Exudyn.
 
 State x = (q, q̇, φ) ∈ R²⁸: corner coordinates q = (x_k, y_k, ψ_k)_{k=1..4}, their
-velocities, the four magnet fluxes. The same equations as the Exudyn assembly
+velocities, the four magnet fluxes; with a current-regulated supply (``supply.regulation
+= "current"``) the loop states of its choppers follow the fluxes, x ∈ R^(28 + n_loop)
+(``FullModel.n_state``; electromagnetics.circuit). The same equations as the Exudyn assembly
 (``mtb_mbs.mbs.assembly``), from the same matrices and the same core:
 
     M q̈ = −(K_f + K_pad) q − (b K_f + D_pad) q̇ + Q(q, q̇, φ, v_v) + f_ext
-    φ̇  = φ̇(q, φ, v_v, u_B)
+    φ̇  = φ̇(q, φ, v_v, u_B)          (and the loop states' rates, current regulation)
 
 M = diag(m, m, I_zz) per corner, K_f the condensed frame stiffness, pads K_pad = k_pad PᵀP,
 D_pad = d_pad PᵀP, b = 2ζ/ω at the frame's second asymmetric mode with the magnets
@@ -34,30 +36,32 @@ N_STATE = 28
 
 @njit
 def _assemble_rhs(x, Q, phidot, K, D, minv, fext, out):
-    """ẋ = (q̇, M⁻¹(Q − K q − D q̇ + f_ext), φ̇) of the 28 states from the core's (Q, φ̇)."""
+    """ẋ = (q̇, M⁻¹(Q − K q − D q̇ + f_ext), φ̇) from the core's (Q, φ̇); φ̇: the electrical rates
+    (4 fluxes, then the loop states)."""
     for i in range(12):
         out[i] = x[12 + i]
         acc = Q[i] + fext[i]
         for j in range(12):
             acc -= K[i, j] * x[j] + D[i, j] * x[12 + j]
         out[12 + i] = acc * minv[i]
-    for k in range(4):
+    for k in range(phidot.size):
         out[24 + k] = phidot[k]
 
 
 @njit
 def _assemble_jac(Jc, K, D, minv, J):
-    """J (28, 30) = ∂ẋ/∂(x, v_v, u_B) from the core's Jacobian Jc (16, 30)."""
+    """J (n, n + 2) = ∂ẋ/∂(x, v_v, u_B) from the core's Jacobian Jc (n − 12, n + 2), n = 28 + n_loop."""
     J[:, :] = 0.0
+    nc = J.shape[1]
     for i in range(12):
         J[i, 12 + i] = 1.0
-        for c in range(30):
+        for c in range(nc):
             J[12 + i, c] = Jc[i, c] * minv[i]
         for j in range(12):
             J[12 + i, j] -= K[i, j] * minv[i]
             J[12 + i, 12 + j] -= D[i, j] * minv[i]
-    for k in range(4):
-        for c in range(30):
+    for k in range(Jc.shape[0] - 12):
+        for c in range(nc):
             J[24 + k, c] = Jc[12 + k, c]
 
 
@@ -91,28 +95,36 @@ def full_fun(t, x, args, out):
     """Compiled ẋ = f(t, x) of the full model on a drive segment (rosenbrock.integrate)."""
     geo, par, flags, K, D, minv, fext, drv, dw, dph, da = args
     v, u = _inputs(t, drv)
+    n = x.size
     Q, phidot = mc._rates_kernel(geo, par, flags, x[0:12].copy().reshape((4, 3)),
-                                 x[12:24].copy().reshape((4, 3)), x[24:28].copy(), v, u)
+                                 x[12:24].copy().reshape((4, 3)), x[24:n].copy(), v, u)
     _assemble_rhs(x, Q.reshape(12), phidot, K, D, minv, fext, out)
     if dw.size:
-        _disturbance(t, dw, dph, da, minv, out, np.zeros(28))
+        _disturbance(t, dw, dph, da, minv, out, np.zeros(n))
 
 
 @njit
 def full_jac(t, x, args, J, ft):
-    """Compiled ∂f/∂x (28, 28) and ∂f/∂t = ∂f/∂v_v·dv_v/dt (28,) of the full model."""
+    """Compiled ∂f/∂x (n, n) and ∂f/∂t = ∂f/∂v_v·dv_v/dt (n,) of the full model."""
     geo, par, flags, K, D, minv, fext, drv, dw, dph, da = args
     v, u = _inputs(t, drv)
+    n = x.size
     Q, phidot, Jc = mc._rates_jac_kernel(geo, par, flags, x[0:12].copy().reshape((4, 3)),
-                                         x[12:24].copy().reshape((4, 3)), x[24:28].copy(), v, u)
-    Jf = np.empty((28, 30))
+                                         x[12:24].copy().reshape((4, 3)), x[24:n].copy(), v, u)
+    Jf = np.empty((n, n + 2))
     _assemble_jac(Jc, K, D, minv, Jf)
-    for i in range(28):
-        for j in range(28):
+    for i in range(n):
+        for j in range(n):
             J[i, j] = Jf[i, j]
-        ft[i] = Jf[i, 28] * drv[1]
+        ft[i] = Jf[i, n] * drv[1]
     if dw.size:   # the disturbance depends on t only: ∂f/∂t
-        _disturbance(t, dw, dph, da, minv, np.zeros(28), ft)
+        _disturbance(t, dw, dph, da, minv, np.zeros(n), ft)
+
+
+def _u(u_B):
+    """u_B as the core takes it: a float, or the array (u_B, Δu_1..n_s)."""
+    a = np.asarray(u_B, dtype=float)
+    return float(a) if a.ndim == 0 else np.ascontiguousarray(a.reshape(-1))
 
 
 class SteadyStateError(ToolkitSteadyStateError, RuntimeError):
@@ -127,8 +139,6 @@ class FullModel:
     or ``FullModel.from_model(mbs_model)`` (the Exudyn model's own core and matrices).
     """
 
-    n_state = N_STATE
-
     def __init__(self, params, *, kinematics: str = "exact", friction: bool = True, pads: bool = True,
                  lateral_friction: bool | None = None, external_Q=None, damping_b: float | None = None,
                  u_nominal_V: float | None = None, core: mc.CoreModel | None = None,
@@ -142,6 +152,8 @@ class FullModel:
         if core.circuit != "full":
             raise ValueError(f"FullModel: core.circuit = {core.circuit!r}, the full model needs 'full'")
         self.core = core
+        self.n_el = mc.n_electrical(core)          # 4 fluxes (+ loop states of a current-regulated supply)
+        self.n_state = 24 + self.n_el
         self.matrices = mat = matrices if matrices is not None else frame_matrices(
             params, u_B_V=u_nominal_V, pads=pads, damping_b=damping_b)
         self.K = np.ascontiguousarray(mat.K)
@@ -165,32 +177,42 @@ class FullModel:
     # ---------------------------------------------------------------- evaluation
     def _split(self, x):
         x = np.asarray(x, dtype=float)
-        if x.shape != (N_STATE,):
-            raise ValueError(f"x: shape {x.shape}, expected ({N_STATE},) = (q, q̇, φ)")
+        if x.shape != (self.n_state,):
+            raise ValueError(f"x: shape {x.shape}, expected ({self.n_state},) = (q, q̇, φ"
+                             + (", loop states)" if self.n_state > N_STATE else ")"))
         return x[:12], x[12:24], x[24:]
 
-    def rhs(self, x, v_v: float, u_B: float) -> np.ndarray:
-        """ẋ (28,) at constant inputs v_v (m/s), u_B (V)."""
+    def rhs(self, x, v_v: float, u_B) -> np.ndarray:
+        """ẋ (n_state,) at constant inputs v_v (m/s), u_B (V; or (u_B, Δu_1..n_s) with the control
+        offsets of the source voltages)."""
         q, qd, phi = self._split(x)
         Q, phidot = mc.evaluate_rates(self.core, np.ascontiguousarray(q), np.ascontiguousarray(qd),
-                                      np.ascontiguousarray(phi), float(v_v), float(u_B), flat=True)
-        out = np.empty(N_STATE)
+                                      np.ascontiguousarray(phi), float(v_v), _u(u_B), flat=True)
+        out = np.empty(self.n_state)
         _assemble_rhs(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(Q), np.ascontiguousarray(phidot),
                       self.K, self.D, self.minv, self.f_ext, out)
         return out
 
-    def rhs_and_jacobian(self, x, v_v: float, u_B: float):
-        """(ẋ (28,), J (28, 30)): J = ∂ẋ/∂(x, v_v, u_B), exact; the core columns
+    def rhs_and_jacobian(self, x, v_v: float, u_B):
+        """(ẋ (n,), J (n, n + 2)): J = ∂ẋ/∂(x, v_v, u_B), exact; the core columns
         (q, q̇, φ, v_v, u_B) map one to one onto (x, v_v, u_B)."""
         q, qd, phi = self._split(x)
         Q, phidot, Jc = mc.rates_and_jacobian(self.core, q.reshape(4, 3), qd.reshape(4, 3), phi,
-                                              float(v_v), float(u_B))
-        f = np.empty(N_STATE)
+                                              float(v_v), _u(u_B))
+        n = self.n_state
+        f = np.empty(n)
         _assemble_rhs(np.ascontiguousarray(x, dtype=float), Q.reshape(12), phidot, self.K, self.D, self.minv,
                       self.f_ext, f)
-        J = np.empty((N_STATE, N_STATE + 2))
+        J = np.empty((n, n + 2))
         _assemble_jac(Jc, self.K, self.D, self.minv, J)
         return f, J
+
+    def input_matrix(self) -> np.ndarray:
+        """B = ∂ẋ/∂Δu (n, n_s): the control offsets of the source voltages act on the electrical rows only
+        (constant; ``model.core.control_input_matrix``)."""
+        B = np.zeros((self.n_state, mc._pack(self.core).ns))
+        B[24:] = mc.control_input_matrix(self.core)
+        return B
 
     def kernel_args(self, v0_m_s: float, dv_dt_m_s2: float, u_B: float, disturbance=None) -> tuple:
         """Arguments of the compiled :func:`full_fun` / :func:`full_jac` on a drive segment
@@ -209,13 +231,13 @@ class FullModel:
         return (pk.geo, pk.par, pk.flags, self.K, self.D, self.minv, self.f_ext,
                 np.array([float(v0_m_s), float(dv_dt_m_s2), float(u_B)]), dw, dph, da)
 
-    def jacobian(self, x, v_v: float, u_B: float) -> np.ndarray:
-        """J (28, 30) = ∂ẋ/∂(x, v_v, u_B): A = J[:, :28], ∂f/∂v_v = J[:, 28], ∂f/∂u_B = J[:, 29]."""
+    def jacobian(self, x, v_v: float, u_B) -> np.ndarray:
+        """J (n, n + 2) = ∂ẋ/∂(x, v_v, u_B): A = J[:, :n], ∂f/∂v_v = J[:, n], ∂f/∂u_B = J[:, n + 1]."""
         return self.rhs_and_jacobian(x, v_v, u_B)[1]
 
-    def state_jacobian(self, x, v_v: float, u_B: float) -> np.ndarray:
-        """A = ∂ẋ/∂x (28, 28)."""
-        return self.jacobian(x, v_v, u_B)[:, :N_STATE]
+    def state_jacobian(self, x, v_v: float, u_B) -> np.ndarray:
+        """A = ∂ẋ/∂x (n, n)."""
+        return self.jacobian(x, v_v, u_B)[:, :self.n_state]
 
     # -------------------------------------------------------------- steady state
     def steady_state(self, v_v: float, u_B: float, x_guess=None, *, tol: float = 1e-13,
@@ -225,19 +247,21 @@ class FullModel:
         magnets at the steady flux). Converged when the Newton step is below tol relative to
         the state scale (q: 1e-4 m, φ: the flux magnitude)."""
         v_v, u_B = float(v_v), float(u_B)
+        n = self.n_state
         if x_guess is None:
-            phi0 = mc.steady_flux(self.core, np.zeros((4, 3)), v_v, u_B)
-            x = np.concatenate([np.zeros(24), phi0])
+            el0 = mc.steady_electrical(self.core, np.zeros((4, 3)), v_v, u_B)
+            x = np.concatenate([np.zeros(24), el0])
         else:
-            x = np.array(x_guess, dtype=float).reshape(N_STATE)
+            x = np.array(x_guess, dtype=float).reshape(n)
             x[12:24] = 0.0
-        idx = np.r_[0:12, 24:28]
-        scale = np.concatenate([np.full(12, 1e-4), np.full(4, max(float(np.abs(x[24:]).max()), 1e-6))])
+        idx = np.r_[0:12, 24:n]
+        scale = np.concatenate([np.full(12, 1e-4), np.full(4, max(float(np.abs(x[24:28]).max()), 1e-6)),
+                                np.maximum(np.abs(x[28:]), 1e-3)])
         prev = math.inf
         for _ in range(max_iter):
             f, J = self.rhs_and_jacobian(x, v_v, u_B)
-            r = f[np.r_[12:24, 24:28]]
-            A = J[np.r_[12:24, 24:28]][:, idx]
+            r = f[np.r_[12:24, 24:n]]
+            A = J[np.r_[12:24, 24:n]][:, idx]
             if not (np.all(np.isfinite(r)) and np.all(np.isfinite(A))):
                 break
             try:
@@ -251,6 +275,6 @@ class FullModel:
             prev = step
             if not np.all(np.isfinite(x)) or np.max(np.abs(x[idx]) / scale) > 1e6:
                 break
-        res = np.abs(self.rhs(x, v_v, u_B)[np.r_[12:24, 24:28]] * np.concatenate([self.mass_diag, np.ones(4)]))
+        res = np.abs(self.rhs(x, v_v, u_B)[np.r_[12:24, 24:n]] * np.concatenate([self.mass_diag, np.ones(n - 24)]))
         raise SteadyStateError(f"quasi-steady state at v_v = {v_v:g} m/s, u_B = {u_B:g} V not found "
                                f"(Newton, residual {np.max(res) if np.all(np.isfinite(res)) else float('nan'):.3g})")

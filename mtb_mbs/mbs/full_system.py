@@ -43,7 +43,7 @@ import numpy as np
 
 from mtb_mbs.model import core as mc
 from mtb_mbs.model.derived import CORNER_YAW, ModeMatch, attracted_modes, match_frame_mode, mode_name
-from mtb_mbs.mbs.full_rhs import N_STATE, FullModel
+from mtb_mbs.mbs.full_rhs import FullModel
 from mtb_mbs.stability.steady import VelocityError
 
 KMH = 1.0 / 3.6
@@ -57,9 +57,9 @@ class FullSystem:
     n_mech = 12
     flux_index = None          # active control of the full frame: issue 11
     vectorized = False
-    state_names = tuple([f"{c}{k}" for k in range(1, 5) for c in ("x", "y", "psi")] +
-                        [f"{c}{k}_dot" for k in range(1, 5) for c in ("x", "y", "psi")] +
-                        [f"phi{k}_Wb" for k in range(1, 5)])
+    MECH_NAMES = tuple([f"{c}{k}" for k in range(1, 5) for c in ("x", "y", "psi")] +
+                       [f"{c}{k}_dot" for k in range(1, 5) for c in ("x", "y", "psi")] +
+                       [f"phi{k}_Wb" for k in range(1, 5)])
 
     def __init__(self, params, *, lateral_friction: bool | None = None, structural_damping: bool = True,
                  kinematics: str = "exact", model: FullModel | None = None, u_B: float | None = None):
@@ -71,6 +71,9 @@ class FullSystem:
             structural_damping = bool(np.any(model.matrices.b_s))
         self.model = model
         self.core = self.model.core
+        from electromagnetics.circuit import loop_state_names
+        self.state_names = self.MECH_NAMES + loop_state_names(self.core.supply)
+        self.n_state = self.model.n_state
         self._core_vehicle = dataclasses.replace(self.core, motional_speed="vehicle")
         mat = self.model.matrices
         self.M = np.asarray(mat.M, dtype=float)
@@ -81,9 +84,9 @@ class FullSystem:
         self.modes = attracted_modes(params)
         self.corner_yaw_index = int(self.modes.second_asymmetric())
         w = 2 * np.pi * float(self.modes.freq_hz[self.corner_yaw_index])
-        phi0 = mc.steady_flux(self.core, np.zeros((4, 3)), 1.0, self.u_B0_V)
+        el0 = mc.steady_electrical(self.core, np.zeros((4, 3)), 1.0, self.u_B0_V)
         self.x_scale = np.concatenate([np.tile([1e-4, 1e-4, 1e-3], 4), np.tile([1e-4, 1e-4, 1e-3], 4) * w,
-                                       np.abs(phi0)])
+                                       np.maximum(np.abs(el0), np.r_[np.zeros(4), np.full(el0.size - 4, 1e-3)])])
         self._x0_cache: dict = {}
 
     @classmethod
@@ -97,7 +100,7 @@ class FullSystem:
         return self.model.rhs(x, v_v, self.u_B0_V if u_B is None else u_B)
 
     def jacobian(self, x0, v_v, u_B=None):
-        """A = ∂f/∂x (28, 28), exact."""
+        """A = ∂f/∂x (n, n), exact (n = 28, + the loop states of a current-regulated supply)."""
         return self.model.state_jacobian(x0, v_v, self.u_B0_V if u_B is None else u_B)
 
     def steady_state(self, v_v, x_guess=None):
@@ -223,7 +226,7 @@ class FullSystem:
         m = self.modes
         i = self.corner_yaw_index
         from geometry.modal import mode_pivots
-        return {"model": self.name, "states": N_STATE, "kinematics": self.core.kinematics,
+        return {"model": self.name, "states": self.n_state, "kinematics": self.core.kinematics,
                 "corner_yaw_mode_hz": float(m.freq_hz[i]), "corner_yaw_mode_label": m.labels[i],
                 "corner_yaw_pivots_xi_eta_m": mode_pivots(m, i).tolist(),
                 "frame_modes_hz": [float(f) for f in m.freq_hz],
@@ -233,4 +236,5 @@ class FullSystem:
                 "friction": self.params.friction.characteristic,
                 "endpiece_friction": self.params.friction.endpiece_characteristic or None,
                 "intermediate_clearance": bool(self.params.elements.intermediate_clearance),
-                "motional_speed": self.params.magnet.motional_speed}
+                "motional_speed": self.params.magnet.motional_speed,
+                "wiring": self.params.supply.wiring, "regulation": self.params.supply.regulation}

@@ -58,7 +58,7 @@ class AssembledRHS:
         sd.SetTime(float(t), configurationType=_CUR)
         sd.SetODE2Coordinates(list(x[:12]), configuration=_CUR)
         sd.SetODE2Coordinates_t(list(x[12:24]), configuration=_CUR)
-        sd.SetODE1Coordinates(list(x[24:28]), configuration=_CUR)
+        sd.SetODE1Coordinates(list(x[24:]), configuration=_CUR)
         self.solver.ComputeODE2RHS(mbs)
         r2 = np.array(self.solver.GetSystemResidual())[: self.n2]
         self.solver.ComputeODE1RHS(mbs)
@@ -98,14 +98,16 @@ def jacobian(model: MbsModel, x0, v_v: float, u_B: float | None = None, rel_step
         raise ValueError(f"method = {method!r}: allowed {JACOBIAN_METHODS}")
     u = model.drive.u_on_V if u_B is None else float(u_B)
     x0 = np.asarray(x0, dtype=float)
+    n = model.n_state
     if method == "exact":
         A = full_model(model).state_jacobian(x0, float(v_v), u)
     else:
-        scale = np.concatenate([np.full(12, 1e-4), np.full(12, 1e-3), np.full(4, max(np.abs(x0[24:]).max(), 1e-3))])
-        A = np.empty((N_STATE, N_STATE))
+        scale = np.concatenate([np.full(12, 1e-4), np.full(12, 1e-3), np.full(4, max(np.abs(x0[24:28]).max(), 1e-3)),
+                                np.maximum(np.abs(x0[28:]), 1e-3)])
+        A = np.empty((n, n))
         with constant_inputs(model, v_v, u):
             f = AssembledRHS(model)
-            for j in range(N_STATE):
+            for j in range(n):
                 h = rel_step * max(abs(x0[j]), scale[j])
                 xp = x0.copy()
                 xm = x0.copy()

@@ -11,7 +11,7 @@ contact points per magnet (the brake elements, or condensed branches).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Sequence
 
 import numpy as np
@@ -20,8 +20,9 @@ import math
 
 from electromagnetics._jit import njit
 from electromagnetics.airgap import air_gap, air_gap_dy_k, air_gap_dyy, air_gap_k
-from electromagnetics.circuit import (full_circuit_jac_k, full_circuit_row_k, quarter_circuit_jac_k,
-                                      quarter_circuit_k, quarter_equivalent)
+from electromagnetics.circuit import (CP_SIZE, circuit_jac_k, circuit_params, circuit_row_k, full_circuit_jac_k,
+                                      full_circuit_row_k, n_loop_states, n_sources, quarter_circuit_jac_k,
+                                      quarter_circuit_k, quarter_equivalent, steady_loop_states)
 from electromagnetics.forces import attraction_d_k, attraction_k, lateral_force_d_k, lateral_force_k
 from electromagnetics.mec import (
     effective_reluctance,
@@ -228,13 +229,16 @@ class CoreEval:
 # ---------------------------------------------------------------- jitted kernels
 # A CoreModel resolved for the kernels ("pack"): geo (12, n_c) rows xi, eta,
 # area, R_fe, w, preload, clearance (0/1), friction-law kind and its 4
-# parameters (friction.mu_k) per contact; par (17,) floats; flags (5,) ints.
+# parameters (friction.mu_k) per contact; par (17 + CP_SIZE,) floats; flags (7,) ints.
 _P_S0, _P_SH, _P_YH, _P_RVINF, _P_VE, _P_N, _P_G, _P_R14, _P_R23, _P_RW, _P_FRAC, _P_REL, _P_EPS = range(13)
 _P_LAW = 13  # 4 parameters of friction.mu_k (the first contact's law; per contact: geo rows _G_LAW..)
+_P_CIRC = 17  # the circuit parameters (electromagnetics.circuit.circuit_params, CP_SIZE) of the full circuit
 _G_CLR, _G_LAW = 6, 7  # geo rows: clearance flag; law kind, then its 4 parameters
-_F_KIN, _F_CIRC, _F_FRIC, _F_LAW, _F_MOT = range(5)  # kinematics 0 exact/1 linear; circuit 0 full/1 quarter;
+_F_KIN, _F_CIRC, _F_FRIC, _F_LAW, _F_MOT, _F_GEN, _F_NX = range(7)  # kinematics 0 exact/1 linear; circuit 0 full/1 quarter;
 # friction 0 off/1 in-plane/2 x-only; law: 0 kernels per contact (geo rows), -1: μ evaluated in Python
-# (a law without a kernel, e.g. TabulatedLaw); motional speed 0 vehicle / 1 sliding speed of each contact
+# (a law without a kernel, e.g. TabulatedLaw); motional speed 0 vehicle / 1 sliding speed of each contact;
+# general circuit 0: the reference (series branches 14/23, voltage-fed, full_circuit_row_k) / 1: any wiring or
+# regulation (circuit_row_k); n_x: loop states of the full circuit after the four fluxes (current regulation)
 
 
 @njit
@@ -359,10 +363,16 @@ def _stage2(par, flags, phi, u, mu, F_y, F_N, ud, v_r, rho_x, rho_y, R_eff):
             Q[j, 2] += rho_x[j, e] * py - rho_y[j, e] * px
             P[j, e] = px * ud[j, e, 0] + py * ud[j, e, 1]
     N, G = par[_P_N], par[_P_G]
-    if flags[_F_CIRC] == 0:
+    if flags[_F_CIRC] == 0 and flags[_F_GEN] == 0 and u.size == 1:   # the reference circuit
         phidot = np.empty(4)
         i = np.empty(2)
         full_circuit_row_k(phi, R_eff, u[0], N, G, par[_P_R14], par[_P_R23], par[_P_RW], phidot, i)
+    elif flags[_F_CIRC] == 0:   # any wiring / regulation: electrical state (φ_1..4, loop states), u = (u_B, Δu_s..)
+        nx = flags[_F_NX]
+        cp = par[_P_CIRC:_P_CIRC + CP_SIZE]
+        phidot = np.empty(4 + nx)
+        i = np.empty(int(cp[2]))
+        circuit_row_k(cp, phi[:4], R_eff, u[0], u[1:], phi[4:4 + nx], phidot, i)
     else:
         phidot = np.empty(m)
         i = np.empty(m)
@@ -391,10 +401,18 @@ def _rates_kernel(geo, par, flags, q, qd, phi, v, u):
 @njit
 def _rates_flat_kernel(geo, par, flags, q, qd, phi, v_v, u_B):
     """Fast entry for scalar inputs and contiguous q, q̇ of any shape with 3m
-    values: returns one array (Q.ravel(), φ̇) of length 4m (full circuit)."""
-    m = phi.size
+    values: returns one array (Q.ravel(), φ̇) of length 4m (full circuit; + the loop
+    states' rates with current regulation)."""
+    return _rates_flat_kernel_u(geo, par, flags, q, qd, phi, v_v, np.full(1, u_B))
+
+
+@njit
+def _rates_flat_kernel_u(geo, par, flags, q, qd, phi, v_v, u):
+    """:func:`_rates_flat_kernel` with the input array u = (u_B,) or (u_B, Δu_1..n_s) (control
+    offsets of the source voltages of the full circuit)."""
+    m = q.size // 3
     Q, phidot = _rates_kernel(geo, par, flags, q.reshape((m, 3)), qd.reshape((m, 3)), phi,
-                              np.full(1, v_v), np.full(1, u_B))
+                              np.full(1, v_v), u)
     out = np.empty(3 * m + phidot.size)
     out[:3 * m] = Q.reshape(3 * m)
     out[3 * m:] = phidot
@@ -415,7 +433,9 @@ _NL = 8
 def _tangent(geo, par, flags, q, qd, phi, v, u, s1, mu, dmu, F_R):
     """J = ∂(Q.ravel(), φ̇)/∂(q.ravel(), q̇.ravel(), φ, v_v, u_B), (4m, 7m + 2): the chain rule
     through _stage1/_stage2 at their primal values (s1, μ, dμ/ds, F_R), with the derivative kernels of
-    the same laws (air gap, MEC, virtual-work forces, regularized friction, circuits).
+    the same laws (air gap, MEC, virtual-work forces, regularized friction, circuits). With n_x loop
+    states of the full circuit (current regulation) φ is the electrical state (φ_1..4, loop states)
+    and J is (4m + n_x, 7m + n_x + 2); control offsets u[1:] of the source voltages are held fixed.
     Any change of _stage1/_stage2 must be mirrored here (tests/test_core_jacobian.py)."""
     dy, gap, R, R_eff, phi_e, F_z, F_y, F_N, ud, v_r, rho_x, rho_y, slip = s1
     m = q.shape[0]
@@ -427,7 +447,9 @@ def _tangent(geo, par, flags, q, qd, phi, v, u, s1, mu, dmu, F_R):
     dvx_e = np.zeros((n, _NL))       # dv_r,x / d(local directions), per contact
     dvy_e = np.zeros((n, _NL))
     dwR_e = np.zeros((n, _NL))       # d(w_e R_v,e): vehicle speed (v_v) or sliding speed of contact e
-    J = np.zeros((4 * m, 7 * m + 2))
+    nx = flags[_F_NX] if flags[_F_CIRC] == 0 else 0
+    cv = 7 * m + nx                  # column of v_v (then u_B)
+    J = np.zeros((4 * m + nx, 7 * m + nx + 2))
     dz = np.zeros((m, _NL))          # z_j = R_eff,j φ_j (circuit input)
     dR_dy = np.empty(n)              # dR_e/dΔy_e
     a_psi = np.empty(n)              # dΔy_e/dψ
@@ -544,12 +566,12 @@ def _tangent(geo, par, flags, q, qd, phi, v, u, s1, mu, dmu, F_R):
                 J[row, 3 * j + k] = dQ[r, k]
                 J[row, 3 * m + 3 * j + k] = dQ[r, 3 + k]
             J[row, 6 * m + j] = dQ[r, _LPHI]
-            J[row, 7 * m] = dQ[r, _LV]
+            J[row, cv] = dQ[r, _LV]
         for k in range(_NL):
             dz[j, k] = phi[j] * dReff[k]
         dz[j, _LPHI] += R_eff[j]
     # circuit rows: φ̇ linear in z = R_eff φ and u
-    if flags[_F_CIRC] == 0:
+    if flags[_F_CIRC] == 0 and flags[_F_GEN] == 0 and u.size == 1:
         Jz = np.empty((4, 4))
         Ju = np.empty(4)
         full_circuit_jac_k(par[_P_N], par[_P_G], par[_P_R14], par[_P_R23], par[_P_RW], Jz, Ju)
@@ -561,8 +583,32 @@ def _tangent(geo, par, flags, q, qd, phi, v, u, s1, mu, dmu, F_R):
                     J[row, 3 * l + r] += c * dz[l, r]
                     J[row, 3 * m + 3 * l + r] += c * dz[l, 3 + r]
                 J[row, 6 * m + l] += c * dz[l, _LPHI]
-                J[row, 7 * m] += c * dz[l, _LV]
-            J[row, 7 * m + 1] = Ju[k]
+                J[row, cv] += c * dz[l, _LV]
+            J[row, cv + 1] = Ju[k]
+    elif flags[_F_CIRC] == 0:   # any wiring / regulation (electromagnetics.circuit.circuit_jac_k)
+        cp = par[_P_CIRC:_P_CIRC + CP_SIZE]
+        ns = int(cp[3])
+        ne = 4 + nx
+        Jz = np.empty((ne, 4))
+        Jx = np.empty((ne, nx))
+        Ju = np.empty(ne)
+        Jd = np.empty((ne, ns))
+        zeta = np.empty(4)
+        for l in range(4):
+            zeta[l] = R_eff[l]
+        circuit_jac_k(cp, phi[:4], zeta, u[0], u[1:], phi[4:4 + nx], Jz, Jx, Ju, Jd)
+        for a in range(ne):
+            row = 3 * m + a
+            for l in range(4):
+                c = Jz[a, l]
+                for r in range(3):
+                    J[row, 3 * l + r] += c * dz[l, r]
+                    J[row, 3 * m + 3 * l + r] += c * dz[l, 3 + r]
+                J[row, 6 * m + l] += c * dz[l, _LPHI]
+                J[row, cv] += c * dz[l, _LV]
+            for c2 in range(nx):
+                J[row, 7 * m + c2] += Jx[a, c2]
+            J[row, cv + 1] = Ju[a]
     else:
         cz, cu = quarter_circuit_jac_k(par[_P_N], par[_P_G], par[_P_FRAC], par[_P_REL])
         for j in range(m):
@@ -571,8 +617,8 @@ def _tangent(geo, par, flags, q, qd, phi, v, u, s1, mu, dmu, F_R):
                 J[row, 3 * j + r] = cz * dz[j, r]
                 J[row, 3 * m + 3 * j + r] = cz * dz[j, 3 + r]
             J[row, 6 * m + j] = cz * dz[j, _LPHI]
-            J[row, 7 * m] = cz * dz[j, _LV]
-            J[row, 7 * m + 1] = cu
+            J[row, cv] = cz * dz[j, _LV]
+            J[row, cv + 1] = cu
     return J
 
 
@@ -587,7 +633,7 @@ def _rates_jac_kernel(geo, par, flags, q, qd, phi, v, u):
 
 
 class _Pack:
-    __slots__ = ("geo", "par", "flags", "law", "m")
+    __slots__ = ("geo", "par", "flags", "law", "m", "nx", "ns")
 
     def __init__(self, core: CoreModel):
         cs = core.contacts
@@ -603,14 +649,20 @@ class _Pack:
         mg, ag = core.magnet, core.air_gap
         kind = getattr(core.law, "mu_kind", None)
         lp = tuple(core.law.mu_params) if kind is not None else (0.0, 0.0, 0.0, 0.0)
+        sup = core.supply
+        general = core.circuit == "full" and (sup.wiring != "series_branches" or sup.regulation != "voltage")
+        cp = circuit_params(mg, sup, design_reluctance(core) if sup.regulation == "current" else 0.0)
         self.par = np.array([ag.s0_m, ag.s_h_m, ag.y_h_m, mg.Rv_inf_per_H, mg.v_e_m_per_s, mg.turns, mg.G_S,
-                             R14, R23, core.supply.R_w_ohm, frac, R_el, core.eps_v_m_per_s, *lp], dtype=float)
+                             R14, R23, sup.R_w_ohm, frac, R_el, core.eps_v_m_per_s, *lp, *cp], dtype=float)
+        self.nx = n_loop_states(sup) if core.circuit == "full" else 0
+        self.ns = n_sources(sup) if core.circuit == "full" else 0
         fric = 0 if not core.friction_on else (1 if core.lateral_friction else 2)
         if fric:
             from .friction import _eps
             _eps(core.eps_v_m_per_s)  # the same check as friction_force
         self.flags = np.array([KINEMATICS.index(core.kinematics), CIRCUITS.index(core.circuit), fric,
-                               -1 if python_mu else 0, MOTIONAL_SPEEDS.index(core.motional_speed)], dtype=np.int64)
+                               -1 if python_mu else 0, MOTIONAL_SPEEDS.index(core.motional_speed), int(general),
+                               self.nx], dtype=np.int64)
         self.law = laws if (fric and python_mu) else None  # μ evaluated in Python, per contact
         self.m = 4 if core.circuit == "full" else -1
 
@@ -649,12 +701,17 @@ def _state(pk: _Pack, q, qd, phi, v_v, u_B):
         raise ValueError(f"q: shape {q.shape}, expected ({pk.m if pk.m > 0 else 'm'}, 3)")
     q = q.reshape(m, 3)
     qd = np.ascontiguousarray(qd, dtype=float).reshape(m, 3)
-    phi = np.ascontiguousarray(phi, dtype=float).reshape(m)
+    phi = np.ascontiguousarray(phi, dtype=float).reshape(m + pk.nx)
     v = np.ascontiguousarray(v_v, dtype=float).reshape(-1)
     u = np.ascontiguousarray(u_B, dtype=float).reshape(-1)
-    for name, a in (("v_v", v), ("u_B", u)):
-        if a.size != 1 and (a.size != m or pk.m > 0):
-            raise ValueError(f"{name}: size {a.size}, expected a scalar" + ("" if pk.m > 0 else f" or ({m},)"))
+    if v.size != 1 and (v.size != m or pk.m > 0):
+        raise ValueError(f"v_v: size {v.size}, expected a scalar" + ("" if pk.m > 0 else f" or ({m},)"))
+    if pk.m > 0:
+        if u.size not in (1, 1 + pk.ns):
+            raise ValueError(f"u_B: size {u.size}, expected a scalar or (u_B, Δu_1..{pk.ns}) (the supply voltage and "
+                             "the control offsets of the source voltages)")
+    elif u.size != 1 and u.size != m:
+        raise ValueError(f"u_B: size {u.size}, expected a scalar or ({m},)")
     return q, qd, phi, v, u
 
 
@@ -695,6 +752,28 @@ def magnet_reluctances(core: CoreModel, dy, v_v):
     return gap, R, R_eff, Rv
 
 
+def design_reluctance(core: CoreModel) -> float:
+    """R_eff of a magnet at standstill, centred (no motional MMF): the design point of a
+    current-regulated supply's loop (electromagnetics.circuit)."""
+    _, _, R_eff, _ = magnet_reluctances(core, np.zeros((1, core.contacts.n)), 0.0)
+    return float(np.asarray(R_eff).reshape(-1)[0])
+
+
+def n_electrical(core: CoreModel) -> int:
+    """Electrical states of the core: the fluxes (4, or 1 per quarter row) and, for the full
+    circuit with current regulation, the loop states after them."""
+    return core.n_magnets + (n_loop_states(core.supply) if core.circuit == "full" else 0)
+
+
+def steady_electrical(core: CoreModel, q, v_v: float, u_B: float):
+    """Electrical steady state at frozen geometry q: the fluxes of :func:`steady_flux` and, with
+    current regulation, the loop states (electromagnetics.circuit.steady_loop_states)."""
+    phi = steady_flux(core, q, v_v, u_B)
+    if core.circuit != "full":
+        return phi
+    return np.concatenate([phi, steady_loop_states(u_B, core.supply)])
+
+
 def evaluate(core: CoreModel, q, qd, phi, v_v: float, u_B: float) -> CoreEval:
     """All contact, magnetic and circuit quantities at one state (MODEL §3-4).
 
@@ -715,7 +794,7 @@ def evaluate_rates(core: CoreModel, q, qd, phi, v_v: float, u_B: float, *, flat:
     q, q̇ may then also be given flat (3m,)."""
     pk = core.__dict__.get("_kernel_pack") or _pack(core)
     if (pk.law is None and type(v_v) in _SCALARS and type(u_B) in _SCALARS and type(q) is np.ndarray and type(qd) is np.ndarray and type(phi) is np.ndarray
-            and q.size == 3 * phi.size and qd.size == q.size and (pk.m < 0 or phi.size == 4)
+            and q.size == 3 * (phi.size - pk.nx) and qd.size == q.size and (pk.m < 0 or phi.size == 4 + pk.nx)
             and q.dtype == _F64 and qd.dtype == _F64 and phi.dtype == _F64 and phi.ndim == 1
             and q.flags.c_contiguous and qd.flags.c_contiguous and phi.flags.c_contiguous
             and (flat or q.ndim == 2)):
@@ -741,6 +820,10 @@ _SCALARS = (float, int, np.float64)
 def rates_and_jacobian(core: CoreModel, q, qd, phi, v_v: float, u_B: float):
     """(Q (m, 3), φ̇ (m,), J) with the exact Jacobian
     J = ∂(Q.ravel(), φ̇)/∂(q.ravel(), q̇.ravel(), φ, v_v, u_B), shape (4m, 7m + 2).
+    With a current-regulated full circuit (n_x loop states) φ is the electrical state (φ_1..4, loop
+    states) (4 + n_x,), φ̇ its rates and J (4m + n_x, 7m + n_x + 2). u_B may carry the control
+    offsets of the source voltages, (u_B, Δu_1..n_s) (held fixed in J; their input matrix:
+    :func:`control_input_matrix`).
 
     Analytic (chain rule through the same kernels as :func:`evaluate_rates`, with the
     derivative kernels of each law beside it), exact to round-off. Columns 7m, 7m+1:
@@ -764,6 +847,34 @@ def rates_and_jacobian(core: CoreModel, q, qd, phi, v_v: float, u_B: float):
     return Q, phidot, _tangent(pk.geo, pk.par, pk.flags, q, qd, phi, v, u, s1, mu, dmu, F_R)
 
 
+def control_input_matrix(core: CoreModel) -> np.ndarray:
+    """B_e = ∂(φ̇, ẋe)/∂Δu_s (4 + n_x, n_s) of the full circuit: the electrical rates' response to
+    the control offsets of the source voltages (u_B, Δu_1..n_s). Constant (the circuit is linear in
+    its voltages); zero with current regulation (the chopper owns its voltage)."""
+    if core.circuit != "full":
+        raise ValueError("control_input_matrix: the full circuit only")
+    pk = _pack(core)
+    cp = pk.par[_P_CIRC:_P_CIRC + CP_SIZE]
+    ne = 4 + pk.nx
+    Jz, Jx, Ju, Jd = np.empty((ne, 4)), np.empty((ne, pk.nx)), np.empty(ne), np.empty((ne, pk.ns))
+    x = steady_electrical(core, np.zeros((4, 3)), 0.0, core.supply.u_B_V)
+    circuit_jac_k(cp, np.ascontiguousarray(x[:4]), np.ones(4), float(core.supply.u_B_V), np.zeros(pk.ns),
+                  np.ascontiguousarray(x[4:]), Jz, Jx, Ju, Jd)
+    return Jd
+
+
+def source_state(core: CoreModel, ev: CoreEval, phi, u_B):
+    """(u_s (n_s,), I_s (n_s,)) of the full circuit at an evaluation ``ev`` with the electrical state phi
+    and the input u_B (scalar or (u_B, Δu_1..n_s)): the source voltages and currents (the electric power
+    delivered to the coils and the wiring is Σ u_s I_s)."""
+    from electromagnetics.circuit import source_currents, source_voltages
+    pk = _pack(core)
+    cp = pk.par[_P_CIRC:_P_CIRC + CP_SIZE]
+    u = np.asarray(u_B, dtype=float).reshape(-1)
+    el = np.asarray(phi, dtype=float).reshape(-1)
+    return source_voltages(cp, u[0], u[1:], el[4:]), source_currents(cp, ev.i)
+
+
 def steady_flux(core: CoreModel, q, v_v: float, u_B: float):
     """Fluxes with φ̇ = 0 at frozen geometry q (m,3): Ohm's law currents, φ = N i/R_eff."""
     q = np.asarray(q, dtype=float)
@@ -784,7 +895,8 @@ def magnetic_lateral_stiffness(core: CoreModel, phi, v_v: float = 0.0):
     """
     m = core.n_magnets
     q0 = np.zeros((m, 3))
-    ev = evaluate(core, q0, q0, phi, v_v, 0.0)
+    forces = core if n_electrical(core) == m else replace(core, circuit="quarter")   # forces only: rows
+    ev = evaluate(forces, q0, q0, np.asarray(phi, dtype=float)[:m], v_v, 0.0)
     k = ev.F_z * air_gap_dyy(ev.dy, core.air_gap) * (~core.contacts.clearance)  # aligned elements: none
     K = np.zeros((3 * m, 3 * m))
     for j in range(m):  # the point-spring assembly of geometry, per corner (fluxes may differ)

@@ -25,8 +25,8 @@ def reference_state(p: BrakeParams, v_v: float = 0.0):
     """Centred magnets at steady flux: (core, phi (4,), CoreEval)."""
     core = mc.core_from_params(p)
     q0 = np.zeros((4, 3))
-    phi = mc.steady_flux(core, q0, v_v, p.supply.u_B_V)
-    return core, phi, mc.evaluate(core, q0, q0, phi, v_v, p.supply.u_B_V)
+    el = mc.steady_electrical(core, q0, v_v, p.supply.u_B_V)   # fluxes (+ loop states, current regulation)
+    return core, el[:4], mc.evaluate(core, q0, q0, el, v_v, p.supply.u_B_V)
 
 
 def attracted_modes(p: BrakeParams) -> FrameModes:
@@ -140,17 +140,24 @@ def derived(p: BrakeParams) -> dict:
     i2 = int(modes.second_asymmetric())
     R_eff = ev.R_eff
     tau_q = float(quarter_time_constant(R_eff[0], p.magnet, p.supply))
-    taus = full_time_constants(R_eff, p.magnet, p.supply)
+    taus = full_time_constants(R_eff, p.magnet, p.supply, R_eff_design=mc.design_reluctance(core))
+    from electromagnetics.circuit import BRANCH_NAMES, topology
+    names = BRANCH_NAMES[p.supply.wiring]
+    bom = topology(p.supply)[0]
+    coil_i = ev.i[bom]
     elem_drop = 1.0 - ev100.phi_e[0] / ev.phi_e[0]
     return {
         "attraction_per_magnet_kN": [float(x) for x in ev.F_z.sum(axis=1) / 1e3],
         "normal_force_per_magnet_kN": [float(x) for x in ev.F_N.sum(axis=1) / 1e3],
-        "branch_currents_A": {"i14": float(ev.i[0]), "i23": float(ev.i[1])},
+        "branch_currents_A": {f"i{n}": float(x) for n, x in zip(names, ev.i)},
         "flux_per_magnet_Wb": [float(x) for x in phi],
         "current_time_constant_s": tau_q,
         "circuit_time_constants_s": [float(t) for t in taus],
+        "supply": {"wiring": p.supply.wiring, "regulation": p.supply.regulation,
+                   "current_loop_time_constant_s": (1.0 / (2 * np.pi * p.supply.current_bandwidth_hz)
+                                                    if p.supply.regulation == "current" else None)},
         "inductance_per_magnet_H": float(p.magnet.turns**2 / R_eff[0]),
-        "coil_power_per_magnet_W": float(ev.i[0] ** 2 * 0.5 * (p.supply.R_14_ohm + p.supply.R_23_ohm) / 2),
+        "coil_power_per_magnet_W": float(np.mean(coil_i ** 2 * np.asarray(p.supply.coil_resistances))),
         "static_friction_coefficient": float(core.law.mu(0.0)),
         "flux_drop_100kmh": float(1.0 - phi100[0] / phi[0]),
         "element_flux_drop_100kmh": [float(x) for x in elem_drop],

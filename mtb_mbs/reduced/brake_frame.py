@@ -10,8 +10,9 @@ coefficients of the elastic frame (pads included):
     D = Tᵀ (b K_f + D_pad) T (structural damping, MODEL §2; switchable),
 
 one fictitious contact point per magnet (``reduced.common.one_contact``), the
-four fluxes from the shared full circuit (branches 14, 23; ``model.core``).
-State x = (β_1..4, β̇_1..4, φ_1..4) ∈ R¹² (thesis Eq. 13).
+four fluxes from the shared full circuit (branches 14, 23, or any ``supply.wiring``;
+``electromagnetics.circuit``). State x = (β_1..4, β̇_1..4, φ_1..4) ∈ R¹² (thesis Eq. 13),
+followed by the loop states of a current-regulated supply (``supply.regulation``).
 """
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from electromagnetics.circuit import full_circuit_rates
+from electromagnetics.circuit import circuit_rates, loop_state_names
 from geometry.frame_fe import pivot_transform, yaw_influence_block
 from geometry.modal import mass_matrix
 
@@ -36,9 +37,9 @@ class BrakeFrameModel(SteadyStateCache):
     flux_index = None          # four fluxes: quarter-model control does not apply
     vectorized = True
     name = "frame"
-    state_names = tuple([f"beta{k}_rad" for k in range(1, 5)] +
-                        [f"betadot{k}_rad_s" for k in range(1, 5)] +
-                        [f"phi{k}_Wb" for k in range(1, 5)])
+    MECH_NAMES = tuple([f"beta{k}_rad" for k in range(1, 5)] +
+                       [f"betadot{k}_rad_s" for k in range(1, 5)] +
+                       [f"phi{k}_Wb" for k in range(1, 5)])
 
     def __init__(self, params=None, *, lateral_friction: bool | None = None,
                  structural_damping: bool = True, motional_eddy: bool = False,
@@ -64,10 +65,15 @@ class BrakeFrameModel(SteadyStateCache):
         self.I_inv = np.linalg.inv(self.I)
         self.u_B0_V = float(p.supply.u_B_V)
         self.eps_v_m_per_s = float(self.core.eps_v_m_per_s)
-        phi0 = mc.steady_flux(self.core, np.zeros((4, 3)), 1.0, self.u_B0_V)
-        self._phi_ref = np.asarray(phi0, float)
+        self.n_el = mc.n_electrical(self.core)
+        self.n_state = 8 + self.n_el
+        self.state_names = self.MECH_NAMES + loop_state_names(p.supply)
+        self._R_eff_design = mc.design_reluctance(self.core)
+        el0 = mc.steady_electrical(self.core, np.zeros((4, 3)), 1.0, self.u_B0_V)
+        self._phi_ref = np.asarray(el0, float)
         w = 2 * np.pi * self.mode.f_hz
-        self.x_scale = np.concatenate([np.full(4, 1e-3), np.full(4, w * 1e-3), np.abs(phi0)])
+        self.x_scale = np.concatenate([np.full(4, 1e-3), np.full(4, w * 1e-3), np.abs(el0[:4]),
+                                       np.maximum(np.abs(el0[4:]), 1e-3)])
 
     # -- physics map -------------------------------------------------------
     def _forces(self, X, v_v, u_B):
@@ -82,24 +88,24 @@ class BrakeFrameModel(SteadyStateCache):
 
     def evaluate(self, X, v_v, u_B=None):
         """model.core.evaluate of the full circuit for one state (12,)."""
-        x = np.asarray(X, float).reshape(12)
+        x = np.asarray(X, float).reshape(self.n_state)
         q = (self.T @ x[0:4]).reshape(4, 3)
         qd = (self.T @ x[4:8]).reshape(4, 3)
-        return mc.evaluate(self.core, q, qd, x[8:12], v_v,
+        return mc.evaluate(self.core, q, qd, x[8:], v_v,
                            self.u_B0_V if u_B is None else u_B)
 
     def rhs(self, t, x, v_v, u_B=None):
-        """ẋ = (β̇, I⁻¹(M − D β̇ − δ⁻¹ β), φ̇)."""
+        """ẋ = (β̇, I⁻¹(M − D β̇ − δ⁻¹ β), φ̇ (and the loop states' rates))."""
         x = np.asarray(x, dtype=float)
-        X = x.reshape(12, -1)
+        X = x.reshape(self.n_state, -1)
         N = X.shape[1]
         u = self.u_B0_V if u_B is None else u_B
         ev = self._forces(X, v_v, u)
         Q = ev.Q.reshape(N, 12).T                                   # (12, N)
         M = self.T.T @ Q                                            # (4, N)
         acc = self.I_inv @ (M - self.D @ X[4:8] - self.K @ X[0:4])
-        phidot, _ = full_circuit_rates(X[8:12].T, ev.R_eff.reshape(N, 4), u,
-                                       self.core.magnet, self.core.supply)
+        phidot, _ = circuit_rates(X[8:].T, ev.R_eff.reshape(N, 4), u, self.core.magnet, self.core.supply,
+                                  R_eff_design=self._R_eff_design)
         out = np.concatenate([X[4:8], acc, phidot.T], axis=0)
         return out.reshape(x.shape)
 
@@ -147,7 +153,8 @@ class BrakeFrameModel(SteadyStateCache):
                 "I_kgm2": np.diag(self.I).tolist(), "delta_rad_per_Nm": self.delta.tolist(),
                 "lateral_friction": self.core.lateral_friction,
                 "structural_damping": bool(np.any(self.D)),
-                "friction": self.params.friction.characteristic}
+                "friction": self.params.friction.characteristic,
+                "wiring": self.params.supply.wiring, "regulation": self.params.supply.regulation}
 
 
 def _tile_rows(ev: mc.CoreEval, N: int) -> mc.CoreEval:

@@ -253,6 +253,10 @@ class QuarterModel(SteadyStateCache):
                  name: str = "quarter", mode: FrameModeData | None = None):
         self.params = params
         self.name = name
+        if params.supply.regulation != "voltage":
+            raise ModelError(f"model {name!r}: supply.regulation = {params.supply.regulation!r} is modelled in the full "
+                             "and brake frame models (the chopper's loop states); the quarter models have the "
+                             "voltage-fed quarter circuit (supply.regulation = 'voltage')")
         self.core = mc.core_from_params(params, kinematics="linear", circuit="quarter",
                                         lateral_friction=lateral_friction, contacts=contacts)
         self.mech = quarter_mechanics(params, self.core, corner, mode)
