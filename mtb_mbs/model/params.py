@@ -264,8 +264,9 @@ def _build(cls, base, table: Mapping, source: str, prefix: str):
         raise
 
 
-def _nest(overrides: Mapping) -> dict:
-    """Turn {"frame.magnet_mass_kg": 1} into {"frame": {"magnet_mass_kg": 1}}."""
+def _nest(overrides: Mapping, source: str = "overrides") -> dict:
+    """Turn {"frame.magnet_mass_kg": 1} into {"frame": {"magnet_mass_kg": 1}}; a dotted key that
+    collides with a scalar raises ParameterError naming ``source`` (the file or "overrides")."""
     out: dict = {}
     for key, value in overrides.items():
         parts = str(key).split(".")
@@ -273,19 +274,19 @@ def _nest(overrides: Mapping) -> dict:
         for part in parts[:-1]:
             node = node.setdefault(part, {})
             if not isinstance(node, dict):
-                raise ParameterError(f"overrides: key '{key}' conflicts with a scalar")
+                raise ParameterError(f"{source}: key '{key}' conflicts with a scalar")
         if isinstance(value, Mapping) and isinstance(node.get(parts[-1]), dict):
-            node[parts[-1]].update(_nest(value))
+            node[parts[-1]].update(_nest(value, source))
         else:
             is_table = parts[-1] == "custom" or parts[-1].endswith("_custom")
-            node[parts[-1]] = _nest(value) if isinstance(value, Mapping) and not is_table else value
+            node[parts[-1]] = _nest(value, source) if isinstance(value, Mapping) and not is_table else value
     return out
 
 
 def params_from_dict(d: Mapping, source: str = "parameters", base: BrakeParams | None = None) -> BrakeParams:
     """Apply a nested (or dotted-key) dict on `base` (default: the reference set)."""
     base = BrakeParams() if base is None else base
-    return _build(BrakeParams, base, _nest(d), source, "")
+    return _build(BrakeParams, base, _nest(d, source), source, "")
 
 
 def read_toml(path: str | Path) -> dict:
