@@ -98,7 +98,7 @@ def jacobian(model: MbsModel, x0, v_v: float, u_B: float | None = None, rel_step
         raise ValueError(f"method = {method!r}: allowed {JACOBIAN_METHODS}")
     u = model.drive.u_on_V if u_B is None else float(u_B)
     x0 = np.asarray(x0, dtype=float)
-    n = model.n_state
+    n = full_model(model).n_state
     if method == "exact":
         A = full_model(model).state_jacobian(x0, float(v_v), u)
     else:
