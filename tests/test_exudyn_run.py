@@ -73,8 +73,13 @@ def test_run_writes_results_directory(tmp_path):
     np.testing.assert_allclose(d["v_rel"][..., 0], d["v_v"][:, None, None] * np.ones((1, 4, n_e)), atol=1e-3)
     # csv: same data flattened
     header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
-    names, data = csv_columns({k: d[k] for k in NPZ_KEYS})
+    names, data = csv_columns({k: d[k] for k in d.files})
     assert header == names and "q_3_psi" in header and "F_R_4_5_y" in header and "F_pad_left" in header
+    # the supply side (report.supply): the two branch voltages are u_B, P = Σ u_s I_s
+    assert "u_source_2" in header and "P_supply" in header
+    np.testing.assert_array_equal(d["u_source"], np.full((nt, 2), 110.0))
+    np.testing.assert_allclose(d["i_source"], d["i_branch"], rtol=1e-14)
+    np.testing.assert_allclose(d["P_supply"], 110.0 * d["i_branch"].sum(axis=1), rtol=1e-14)
     csv = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
     np.testing.assert_allclose(csv, data, rtol=1e-8, atol=1e-300)
     # params.json reloads to the same parameter set

@@ -39,9 +39,13 @@ def register(subparsers) -> None:
     s.add_argument("--friction", metavar="NAME", help="friction characteristic (e.g. dry, high, "
                    "steep1, steep2, rational-dry)")
     s.add_argument("--control", choices=STRATEGIES, default="none",
-                   help="supply-voltage state feedback (quarter models only)")
+                   help="supply-voltage state feedback (thesis §3.4): the quarter models (minimal, corner) or the "
+                        "full model (inputs: the source voltages of supply.wiring); not the brake frame model")
     s.add_argument("--gain", type=float, metavar="K", help="anti-phase gain k = φ̂/α̂ in Wb/rad "
                    "(>= 0; default: 1.05 × the minimal stabilizing gain)")
+    s.add_argument("--control-form", choices=("model", "harmonic"), default="model",
+                   help="full model: the anti-phase law with the model's acceleration (model, default) or thesis "
+                        "Eq. 8's harmonic substitution (harmonic); see mtb_mbs.mbs.full_control")
     add_scenario_option(s)
     s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="parameter override, e.g. damping.modal_damping_ratio=0.002 (repeatable)")
@@ -129,7 +133,7 @@ def oscillatory_velocities(model, v, control: str):
 
 def analyse(model_name: str, params, *, control: str = "none", gain: float | None = None,
             v_max_kmh: float = 150.0, v_min_kmh: float = 0.5, n: int = 150,
-            model_options: dict | None = None) -> dict:
+            model_options: dict | None = None, control_form: str = "model") -> dict:
     """The whole analysis as a JSON-able dict (also used by docs/make_figures.py)."""
     from mtb_mbs.stability import (energy_linear_mode, find_hopf_points, hopf_modes, mode_of,
                                    velocity_grid_kmh)
@@ -141,9 +145,10 @@ def analyse(model_name: str, params, *, control: str = "none", gain: float | Non
 
     check_control(control, gain if control == "anti-phase" else (None if gain is None else gain))
     model = make_system(model_name, params, **(model_options or {}))
-    if control != "none" and model.flux_index is None:
+    full = model_name in FULL
+    if control != "none" and model.flux_index is None and not full:
         raise ControlError(f"--control {control}: active control (thesis §3.4) is defined for the "
-                           f"quarter models 'minimal' and 'corner', not for model '{model_name}'")
+                           f"quarter models 'minimal' and 'corner' and the full model, not for model '{model_name}'")
     v = velocity_grid_kmh(v_max_kmh, v_min_kmh, n) * KMH
     skipped = []
     if control != "none":
@@ -151,26 +156,54 @@ def analyse(model_name: str, params, *, control: str = "none", gain: float | Non
     out = {"model": model_name, "description": model.describe(), "control": control,
            "skipped_v_kmh": skipped}
     k = 0.0
-    if control == "anti-phase":
-        k_min = minimal_gain(model, v)
-        out["k_min_Wb_per_rad"] = k_min
-        k = 1.05 * k_min if gain is None else float(gain)
-        out["gain_Wb_per_rad"] = k
-    sweep = closed_loop_sweep(model, v, control, k) if control != "none" else None
-    if sweep is None:
-        from mtb_mbs.stability import velocity_sweep
-        sweep = velocity_sweep(model, v)
     jac = None
-    if control != "none":
+    if full and control != "none":
+        from mtb_mbs.mbs import full_control as fc
+        out["control_form"] = control_form
+        out["control_inputs"] = list(fc.SOURCE_NAMES[params.supply.wiring])
+        ds = fc.designs(model, v, "anti-phase" if control == "anti-phase" else control, 0.0, form=control_form)
+        out["control_reach"] = [d.reach for d in ds]
+        if control == "anti-phase":
+            try:
+                k_min, k_max = fc.gain_window(model, ds=ds)
+            except ControlError as exc:
+                if gain is None:
+                    raise
+                k_min, k_max = None, None
+                out["gain_window_error"] = str(exc)
+            out["k_min_Wb_per_rad"], out["k_max_Wb_per_rad"] = k_min, k_max
+            k = 1.05 * k_min if gain is None else float(gain)
+            out["gain_Wb_per_rad"] = k
+        by_v = {float(d.v_v): d for d in ds}
+
         def jac(x0, vv):
-            lin = linearize(model, vv, x0)
-            return closed_loop_jacobian(lin, feedback_gain(lin, control, k))
+            d0 = by_v.get(float(vv))
+            d = fc.design(model, vv, control, k, x0=x0, form=control_form) if d0 is None else (
+                fc.with_gain(d0, k) if control == "anti-phase" else d0)
+            return d.A_cl
+        from mtb_mbs.stability import velocity_sweep
+        sweep = velocity_sweep(model, v, jacobian=jac)
+    else:
+        if control == "anti-phase":
+            k_min = minimal_gain(model, v)
+            out["k_min_Wb_per_rad"] = k_min
+            k = 1.05 * k_min if gain is None else float(gain)
+            out["gain_Wb_per_rad"] = k
+        sweep = closed_loop_sweep(model, v, control, k) if control != "none" else None
+        if sweep is None:
+            from mtb_mbs.stability import velocity_sweep
+            sweep = velocity_sweep(model, v)
+        if control != "none":
+            def jac(x0, vv):
+                lin = linearize(model, vv, x0)
+                return closed_loop_jacobian(lin, feedback_gain(lin, control, k))
     hopf = find_hopf_points(model, sweep, jacobian=jac)
     hopf_rows = [dict(h.as_dict(), mode=m) for h, m in zip(hopf, hopf_modes(model, hopf, jacobian=jac))]
     energy = {}
     rows = []
     crit_mode = []
     track = getattr(model, "mode_eigen", None)   # the full model: energy of the corner-yaw mode
+    cy_real, cy_ratio, cy_phase = [], [], []
     for vv, x0 in zip(sweep.v_v, sweep.x0):
         J = system_jacobian(model, x0, vv) if jac is None else jac(x0, vv)
         e = eigen_of_jacobian(J, vv, x0)
@@ -178,6 +211,12 @@ def analyse(model_name: str, params, *, control: str = "none", gain: float | Non
         if track is not None:
             e = track(e)
             rows.append(None if e is None else energy_linear_mode(model, vv, e, coord=2))
+            cy_real.append(None if e is None else float(e.eigvals[e.crit].real))
+            if full and e is not None:
+                from mtb_mbs.mbs.full_control import mode_flux
+                r = mode_flux(model, J, vv, x0)
+                cy_ratio.append(None if r is None else r[0].tolist())
+                cy_phase.append(None if r is None else r[1].tolist())
         else:
             rows.append(None if e.crit is None else energy_linear_mode(model, vv, e))
     keys = next((list(r.terms) for r in rows if r is not None), [])
@@ -195,6 +234,11 @@ def analyse(model_name: str, params, *, control: str = "none", gain: float | Non
         "energy_mode": "corner yaw" if track is not None else "critical pair",
         "unstable_everywhere": bool(np.all(sweep.max_real > 0)),
     })
+    if track is not None:
+        out["corner_yaw_real"] = cy_real
+    if full:
+        out["corner_yaw_flux_ratio_Wb_per_rad"] = cy_ratio or None
+        out["corner_yaw_flux_phase_deg"] = cy_phase or None
     return out
 
 
@@ -317,7 +361,7 @@ def _stability(args, p, out_dir, label: str = "") -> int:
         else:
             opts["lateral_friction"] = False
     res = analyse(args.model, p, control=args.control, gain=args.gain, v_max_kmh=args.v_max_kmh,
-                  v_min_kmh=args.v_min_kmh, n=args.n, model_options=opts)
+                  v_min_kmh=args.v_min_kmh, n=args.n, model_options=opts, control_form=args.control_form)
     if args.cycle_at:
         res["cycles"] = cycles(args.model, p, args.cycle_at, opts, args.control,
                                res.get("gain_Wb_per_rad", 0.0))
@@ -345,9 +389,18 @@ def _stability(args, p, out_dir, label: str = "") -> int:
     if args.json:
         print(json.dumps(res, indent=1))
         return 0
+    km = res.get("k_min_Wb_per_rad")
+    kx = res.get("k_max_Wb_per_rad")
     print(f"# {args.model} model, friction {p.friction.characteristic}, control {args.control}"
-          + (f", k = {res['gain_Wb_per_rad']:.4g} Wb/rad (k_min = {res['k_min_Wb_per_rad']:.4g})"
+          + (f", k = {res['gain_Wb_per_rad']:.4g} Wb/rad" + (f" (k_min = {km:.4g}" if km is not None else " (no stable gain")
+             + (f", k_max = {kx:.4g})" if kx is not None and np.isfinite(kx) else
+                (", k_max > 100)" if km is not None and "k_max_Wb_per_rad" in res else ")"))
              if args.control == "anti-phase" else ""))
+    if "control_inputs" in res:
+        reach = np.array(res["control_reach"])
+        print(f"# inputs: source voltages {', '.join(res['control_inputs'])} (supply.wiring {p.supply.wiring}); "
+              f"form {res['control_form']}; reached share of the demanded flux on the corner-yaw mode "
+              f"{reach.min():.3f}..{reach.max():.3f}")
     keys = list(res["energy"])
     print(f"{'v_kmh':>8} {'max_Re_1/s':>11} {'freq_Hz':>8} {'critRe_1/s':>11} {'critf_Hz':>8}  "
           + " ".join(f"{k[:14]:>14}" for k in keys) + "   (ΔE_P [J] at 1 mrad)")

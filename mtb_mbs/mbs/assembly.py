@@ -51,6 +51,7 @@ from exudyn.itemInterface import (
 from electromagnetics._jit import njit
 from mtb_mbs.model import core as mc
 from mtb_mbs.model.derived import frame_matrices
+from mtb_mbs.mbs.feedback import GainSchedule, feedback_inputs_k, no_control
 
 _CUR = exu.ConfigurationType.Current
 FRAMES = ("condensed", "beams")
@@ -138,16 +139,19 @@ def _drive_arr(t, d, which):
 
 
 # ------------------------------------------------------------------ compiled user-function stages
-# cache layout (float64): [valid, t, v_v, u_B, q (12), q̇ (12), φ (4), Q (12)]; counter (int64): core evaluations
-_C_VALID, _C_T, _C_V, _C_U, _C_Q, _C_QD, _C_PHI, _C_F = 0, 1, 2, 3, 4, 16, 28, 32
-CACHE_SIZE = 44
+# cache layout (float64): [valid, t, v_v, u_B, q (12), q̇ (12), Q (12), electrical state (n_el)];
+# counter (int64): core evaluations
+_C_VALID, _C_T, _C_V, _C_U, _C_Q, _C_QD, _C_F, _C_PHI = 0, 1, 2, 3, 4, 16, 28, 40
+CACHE_SIZE = 44   # with the four fluxes; + the loop states of a current-regulated supply
 
 
 @njit
-def _ode1_stage(t, q2, qd2, x, idx2, drv, geo, par, flags, cache, counter, use_cache):
+def _ode1_stage(t, q2, qd2, x, idx2, drv, geo, par, flags, cache, counter, use_cache, vt, Kt, x0t, lim):
     """ODE1 right-hand side of one stage: the core once at (q, q̇) of the current configuration
-    (ODE2 coordinates q2, q̇2 gathered by idx2), φ = x and the drive's inputs at t; stores the
-    forces with their full key for the ODE2 force of the same stage; returns φ̇."""
+    (ODE2 coordinates q2, q̇2 gathered by idx2), the electrical state x (fluxes, loop states) and the
+    drive's inputs at t, with the source voltages of the scheduled state feedback (mbs.feedback; empty
+    tables: none); stores the forces with their full key for the ODE2 force of the same stage; returns
+    the electrical rates."""
     v = _drive_v_k(t, drv)
     u = _drive_u_k(t, drv)
     q = np.empty(12)
@@ -155,10 +159,15 @@ def _ode1_stage(t, q2, qd2, x, idx2, drv, geo, par, flags, cache, counter, use_c
     for i in range(12):
         q[i] = q2[idx2[i]]
         qd[i] = qd2[idx2[i]]
-    phi = np.empty(4)
-    for k in range(4):
+    ne = x.size
+    phi = np.empty(ne)
+    for k in range(ne):
         phi[k] = x[k]
-    out = mc._rates_flat_kernel(geo, par, flags, q, qd, phi, v, u)
+    if vt.size == 0:
+        out = mc._rates_flat_kernel(geo, par, flags, q, qd, phi, v, u)
+    else:
+        out = mc._rates_flat_kernel_u(geo, par, flags, q, qd, phi, v,
+                                      feedback_inputs_k(v, u, q, qd, phi, vt, Kt, x0t, lim))
     counter[0] += 1
     if use_cache:
         cache[_C_VALID] = 1.0
@@ -169,19 +178,21 @@ def _ode1_stage(t, q2, qd2, x, idx2, drv, geo, par, flags, cache, counter, use_c
             cache[_C_Q + i] = q[i]
             cache[_C_QD + i] = qd[i]
             cache[_C_F + i] = out[i]
-        for k in range(4):
+        for k in range(ne):
             cache[_C_PHI + k] = phi[k]
-    return out[12:16].copy()
+    return out[12:12 + ne].copy()
 
 
 @njit
 def _ode2_stage(t, q, qd, x1, idx1, drv, geo, par, flags, cache, counter):
     """ODE2 user force of one stage: the cached forces if every input of the evaluation
-    (t, v_v, u_B, q, q̇, φ) matches the ODE1 call's exactly, else the core evaluated here."""
+    (t, v_v, u_B, q, q̇, electrical state) matches the ODE1 call's exactly, else the core evaluated
+    here (the forces do not depend on the source voltages)."""
     v = _drive_v_k(t, drv)
     u = _drive_u_k(t, drv)
-    phi = np.empty(4)
-    for k in range(4):
+    ne = idx1.size
+    phi = np.empty(ne)
+    for k in range(ne):
         phi[k] = x1[idx1[k]]
     hit = cache[_C_VALID] == 1.0 and cache[_C_T] == t and cache[_C_V] == v and cache[_C_U] == u
     if hit:
@@ -190,7 +201,7 @@ def _ode2_stage(t, q, qd, x1, idx1, drv, geo, par, flags, cache, counter):
                 hit = False
                 break
     if hit:
-        for k in range(4):
+        for k in range(ne):
             if cache[_C_PHI + k] != phi[k]:
                 hit = False
                 break
@@ -217,10 +228,13 @@ class ModelOptions:
 
 
 class MbsModel:
-    """Assembled Exudyn model. State: q, q̇ (12,) corner coordinates, φ (4,) fluxes."""
+    """Assembled Exudyn model. State: q, q̇ (12,) corner coordinates, φ (4,) fluxes (the ODE1 node also
+    holds the loop states of a current-regulated supply after them: ``n_el`` coordinates).
+    ``control``: a ``mbs.feedback.GainSchedule`` (state feedback on the source voltages) or None."""
 
     def __init__(self, params, drive: Drive, *, q0=None, qd0=None, phi0=None,
-                 options: ModelOptions | None = None, damping_b: float | None = None):
+                 options: ModelOptions | None = None, damping_b: float | None = None,
+                 control: GainSchedule | None = None):
         self.params = params
         self.drive = drive
         self.options = opt = options or ModelOptions()
@@ -230,12 +244,18 @@ class MbsModel:
         self.core_nofriction = dataclasses.replace(core, friction_on=False)
         self.core = core if opt.friction else self.core_nofriction
         self.n_e = int(np.asarray(self.core.contacts.xi_m).shape[0])
+        self.n_el = mc.n_electrical(self.core)
+        self.n_state = 24 + self.n_el
+        self.control = None
+        self._ctrl = no_control()
+        if control is not None:
+            self.set_control(control)
 
         q0 = np.zeros(12) if q0 is None else np.asarray(q0, dtype=float).reshape(12)
         qd0 = np.zeros(12) if qd0 is None else np.asarray(qd0, dtype=float).reshape(12)
         if phi0 is None:
-            phi0 = mc.steady_flux(self.core, q0.reshape(4, 3), drive.v(0.0), drive.u(0.0))
-        phi0 = np.asarray(phi0, dtype=float).reshape(4)
+            phi0 = mc.steady_electrical(self.core, q0.reshape(4, 3), drive.v(0.0), drive.u(0.0))
+        phi0 = np.asarray(phi0, dtype=float).reshape(self.n_el)
 
         # frame mode for b: the magnets attracted, lateral magnetic stiffness at the drive's flux
         self.matrices = mat = frame_matrices(params, u_B_V=drive.u_on_V, pads=opt.pads, damping_b=damping_b)
@@ -253,7 +273,7 @@ class MbsModel:
         self.D_total = mat.D
 
         self._pk = mc._pack(self.core)
-        self._cache = np.zeros(CACHE_SIZE)
+        self._cache = np.zeros(CACHE_SIZE + self.n_el - 4)
         self._counter = np.zeros(1, dtype=np.int64)
         self.n_eval = 0
         self._build(q0, qd0, phi0)
@@ -277,9 +297,9 @@ class MbsModel:
                                                 inertia=float(fr.magnet_yaw_inertia_kgm2)))
             self.body_nodes.append(nd)
             self.bodies.append(b)
-        self.flux_node = mbs.AddNode(NodeGenericODE1(referenceCoordinates=[0.0] * 4,
+        self.flux_node = mbs.AddNode(NodeGenericODE1(referenceCoordinates=[0.0] * self.n_el,
                                                      initialCoordinates=list(phi0),
-                                                     numberOfODE1Coordinates=4))
+                                                     numberOfODE1Coordinates=self.n_el))
         if opt.frame == "condensed":
             K, D = self.K_total, self.D_total
         else:
@@ -297,10 +317,11 @@ class MbsModel:
         self.idx2 = np.concatenate([np.arange(mbs.GetNodeODE2Index(n), mbs.GetNodeODE2Index(n) + 3)
                                     for n in self.body_nodes])
         i1 = mbs.GetNodeODE1Index(self.flux_node)
-        self.idx1 = np.arange(i1, i1 + 4)
+        self.idx1 = np.arange(i1, i1 + self.n_el)
         self.n_ode2 = len(sd.GetODE2Coordinates())
         self.n_ode1 = len(sd.GetODE1Coordinates())
-        self._contiguous = bool(np.array_equal(self.idx2, np.arange(12)) and self.n_ode2 == 12 and self.n_ode1 == 4)
+        self._contiguous = bool(np.array_equal(self.idx2, np.arange(12)) and self.n_ode2 == 12
+                                and self.n_ode1 == self.n_el)
 
     def _build_beams(self, P):
         """Beams as ObjectBeamGeometricallyExact2D, joined rigidly to the magnets (MODEL §2 cross-check)."""
@@ -366,8 +387,10 @@ class MbsModel:
     def evaluate(self, t: float, q, qd, phi):
         """One core evaluation at time t (inputs from the drive)."""
         self.n_eval += 1
-        return mc.evaluate(self.core, np.asarray(q, float).reshape(4, 3), np.asarray(qd, float).reshape(4, 3),
-                           np.asarray(phi, float).reshape(4), self.drive.v(t), self.drive.u(t))
+        q, qd = np.asarray(q, float).reshape(12), np.asarray(qd, float).reshape(12)
+        v, u = self.drive.v(t), self.drive.u(t)
+        phi = np.asarray(phi, float).reshape(self.n_el)
+        return mc.evaluate(self.core, q.reshape(4, 3), qd.reshape(4, 3), phi, v, self.inputs(v, u, q, qd, phi))
 
     @property
     def n_eval(self) -> int:
@@ -379,8 +402,31 @@ class MbsModel:
         self._n_eval_py = int(value)
         self._counter[0] = 0
 
-    def _rates(self, t: float, q, qd, phi, v_v: float, u_B: float):
-        """(Q (12,), φ̇ (4,)) at the inputs v_v, u_B: ``model.core.evaluate_rates``."""
+    def set_control(self, control: GainSchedule | None) -> None:
+        """Install (or remove: None) the scheduled state feedback on the source voltages (mbs.feedback);
+        the Exudyn user functions evaluate it at every call."""
+        if control is None:
+            self.control, self._ctrl = None, no_control()
+            return
+        ns = mc._pack(self.core).ns
+        if self.core.supply.regulation != "voltage":
+            raise ValueError("active control acts on the source voltages: supply.regulation = 'current' leaves them "
+                             "to the chopper's current loop (use regulation = 'voltage')")
+        if control.n_sources != ns:
+            raise ValueError(f"control: {control.n_sources} source voltages, the wiring "
+                             f"{self.core.supply.wiring!r} has {ns}")
+        self.control, self._ctrl = control, control.arrays
+
+    def inputs(self, v_v: float, u_B: float, q, qd, phi):
+        """The core's input: u_B, or (u_B, Δu_1..n_s) with the controller on (mbs.feedback)."""
+        if self.control is None:
+            return u_B
+        return feedback_inputs_k(float(v_v), float(u_B), np.ascontiguousarray(q, dtype=float).reshape(12),
+                                 np.ascontiguousarray(qd, dtype=float).reshape(12),
+                                 np.ascontiguousarray(phi, dtype=float).reshape(-1), *self._ctrl)
+
+    def _rates(self, t: float, q, qd, phi, v_v: float, u_B):
+        """(Q (12,), φ̇ (n_el,)) at the inputs v_v, u_B: ``model.core.evaluate_rates``."""
         self._n_eval_py += 1
         return mc.evaluate_rates(self.core, q, qd, phi, v_v, u_B, flat=True)
 
@@ -391,17 +437,18 @@ class MbsModel:
         dr = self.drive
         if self._pk.law is None:   # one compiled call: drive, core, cache
             return _ode1_stage(t, q, qd, np.array(x), self.idx2, dr.array, self._pk.geo, self._pk.par,
-                               self._pk.flags, self._cache, self._counter, self.options.use_cache)
+                               self._pk.flags, self._cache, self._counter, self.options.use_cache, *self._ctrl)
         q, qd = np.asarray(q, dtype=float)[self.idx2], np.asarray(qd, dtype=float)[self.idx2]
         phi = np.array(x, dtype=float)
         v, u = dr.v(t), dr.u(t)
-        Q, phidot = self._rates(t, q, qd, phi, v, u)
+        Q, phidot = self._rates(t, q, qd, phi, v, self.inputs(v, u, q, qd, phi))
         if self.options.use_cache:
             # keyed on every input of the evaluation: the stage state (exact match) and the
             # drive's inputs (the drive may be replaced)
             c = self._cache
             c[_C_VALID], c[_C_T], c[_C_V], c[_C_U] = 1.0, t, v, u
-            c[_C_Q:_C_Q + 12], c[_C_QD:_C_QD + 12], c[_C_PHI:_C_PHI + 4], c[_C_F:_C_F + 12] = q, qd, phi, Q
+            c[_C_Q:_C_Q + 12], c[_C_QD:_C_QD + 12], c[_C_F:_C_F + 12] = q, qd, Q
+            c[_C_PHI:_C_PHI + self.n_el] = phi
         return phidot
 
     def _ode2_force(self, mbs, t, itemNumber, q, q_t):
@@ -418,7 +465,7 @@ class MbsModel:
             c = self._cache
             if (c[_C_VALID] == 1.0 and c[_C_T] == t and c[_C_V] == v and c[_C_U] == u
                     and np.array_equal(c[_C_Q:_C_Q + 12], q) and np.array_equal(c[_C_QD:_C_QD + 12], qd)
-                    and np.array_equal(c[_C_PHI:_C_PHI + 4], phi)):
+                    and np.array_equal(c[_C_PHI:_C_PHI + self.n_el], phi)):
                 Q = c[_C_F:_C_F + 12].copy()
             else:
                 Q = self._rates(t, q, qd, phi, v, u)[0]
@@ -453,7 +500,7 @@ class MbsModel:
         Ini = exu.ConfigurationType.Initial
         sd.SetODE2Coordinates(list(np.asarray(q, float).reshape(12)), configuration=Ini)
         sd.SetODE2Coordinates_t(list(np.asarray(qd, float).reshape(12)), configuration=Ini)
-        sd.SetODE1Coordinates(list(np.asarray(phi, float).reshape(4)), configuration=Ini)
+        sd.SetODE1Coordinates(list(np.asarray(phi, float).reshape(self.n_el)), configuration=Ini)
 
     def perturbation_load(self, yaw_rad) -> np.ndarray:
         """Corner moments (12,) under which the condensed frame (K_f + K_pad + the magnetic

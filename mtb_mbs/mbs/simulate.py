@@ -40,10 +40,14 @@ class SimulationDiverged(RuntimeError):
         super().__init__(f"simulation diverged at t = {t:.6g} s ({reason}): worst state {state_name} = {value:.6g}")
 
 
-def state_names() -> list[str]:
+def state_names(supply=None) -> list[str]:
+    """Names of the states (q, q̇, φ and, with a current-regulated supply, its loop states)."""
     n = [f"q[{k}].{c}" for k in CORNER_NAMES for c in COORD_NAMES]
     n += [f"qd[{k}].{c}" for k in CORNER_NAMES for c in COORD_NAMES]
     n += [f"phi[{k}]" for k in CORNER_NAMES]
+    if supply is not None:
+        from electromagnetics.circuit import loop_state_names
+        n += list(loop_state_names(supply))
     return n
 
 
@@ -63,15 +67,16 @@ def initial_state(model: MbsModel, sc: Scenario):
     """x0: quasi-steady state at the initial velocity with steady flux, or rest (zero flux) for activation."""
     m = sc.manoeuvre
     dr = model.drive
+    n = model.n_state
     if m.initial_state == "rest":
-        x = np.zeros(28)
+        x = np.zeros(n)
         if dr.u(0.0) > 0:
-            x[24:] = mc.steady_flux(model.core, np.zeros((4, 3)), dr.v(0.0), dr.u(0.0))
+            x[24:] = mc.steady_electrical(model.core, np.zeros((4, 3)), dr.v(0.0), dr.u(0.0))
     else:
         from mtb_mbs.mbs.linearize import quasi_steady_state
 
         u0 = dr.u(0.0)
-        x = quasi_steady_state(model, dr.v(0.0), u0) if u0 > 0 else np.zeros(28)
+        x = quasi_steady_state(model, dr.v(0.0), u0) if u0 > 0 else np.zeros(n)
     x = x.copy()
     x[2:12:3] += m.perturbation_yaw_rad * np.array([1.0, -1.0, 1.0, -1.0])
     return x
@@ -84,7 +89,7 @@ class SimulationResult:
     t: np.ndarray
     q: np.ndarray          # (nt, 12)
     qd: np.ndarray
-    phi: np.ndarray        # (nt, 4)
+    phi: np.ndarray        # (nt, 4) fluxes (+ the loop states of a current-regulated supply: (nt, n_el))
     wall_solve_s: float
     wall_total_s: float
     n_steps: int
@@ -92,6 +97,7 @@ class SimulationResult:
     rows: dict = field(default_factory=dict)   # timeseries (architecture.md keys)
     t_steps: np.ndarray = field(default_factory=lambda: np.zeros(0))   # accepted solver steps (s)
     solver_messages: list = field(default_factory=list)   # what the solver printed, one line each
+    control: dict | None = None                # the scenario's [control]: gains, window, closed-loop stability
 
     @property
     def real_time_factor(self) -> float:
@@ -159,6 +165,13 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
     if compiled and sc.model.frame != "condensed":
         raise ValueError(f"{sc.path}: solver.method = '{sc.solver.method}' integrates the condensed frame only "
                          f"(model.frame = '{sc.model.frame}')")
+    control_info = None
+    if sc.control.active:                      # gains from the full model's linearization (mbs.full_control)
+        from mtb_mbs.mbs.full_control import scenario_control
+        sched, control_info = scenario_control(model, sc)
+        model.set_control(sched)
+    else:
+        model.set_control(None)
     if sc.model.frame == "condensed":
         x0 = initial_state(model, sc) if x0 is None else np.asarray(x0, float)
         model.set_initial_state(x0[:12], x0[12:24], x0[24:])
@@ -166,11 +179,12 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
         # beams: the static equilibrium at v_v(0) (quasi-steady), the yaw perturbation applied to the joints too
         model.set_beams_initial_state(sc.manoeuvre.perturbation_yaw_rad * np.array([1.0, -1.0, 1.0, -1.0]))
     T = sc.manoeuvre.duration_s
-    names = state_names()
+    names = state_names(model.core.supply)
 
     # scales for the blow-up check (a physically impossible state = diverged)
     phi_ref = max(float(np.abs(mc.steady_flux(model.core, np.zeros((4, 3)), 0.0, drive.u_on_V)).max()), 1e-6)
-    lim = np.concatenate([np.full(12, 0.2), np.full(12, 1e3), np.full(4, 20 * phi_ref)])
+    lim = np.concatenate([np.full(12, 0.2), np.full(12, 1e3), np.full(4, 20 * phi_ref),
+                          np.full(model.n_el - 4, 1e6)])
     bar = None
     if progress:
         from tqdm import tqdm
@@ -195,7 +209,7 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
     n_steps = sum(len(sg[0]) - 1 for sg in segments)
     n_out = int(math.floor(T * sc.solver.output_rate_hz + 1e-9)) + 1
     t_out = np.linspace(0.0, (n_out - 1) / sc.solver.output_rate_hz, n_out)
-    X = np.empty((n_out, 28))
+    X = np.empty((n_out, model.n_state))
     for k, (ts, xs, dxs) in enumerate(segments):
         lo, hi = ts[0], ts[-1]
         sel = (t_out >= lo - 1e-12) & ((t_out < hi) if k < len(segments) - 1 else (t_out <= hi + 1e-12))
@@ -205,7 +219,8 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
             X[sel] = xs[0]
     res = SimulationResult(scenario=sc, model=model, t=t_out, q=X[:, :12], qd=X[:, 12:24], phi=X[:, 24:],
                            wall_solve_s=wall_solve, wall_total_s=0.0, n_steps=n_steps, n_eval=model.n_eval,
-                           t_steps=np.concatenate([sg[0] for sg in segments]) if segments else np.zeros(0))
+                           t_steps=np.concatenate([sg[0] for sg in segments]) if segments else np.zeros(0),
+                           control=control_info)
     res.solver_messages = solver_messages(solver_out.getvalue())
     if postprocess:
         res.rows = timeseries(model, res.t, res.q, res.qd, res.phi)
@@ -262,7 +277,7 @@ def _integrate_exudyn(sc: Scenario, model: MbsModel, breaks, lim, names, bar):
 
     model.mbs.SetPostStepUserFunction(post_step)
     solver = getattr(exu.DynamicSolverType, sc.solver.method)
-    segments = []   # (t (n,), x (n,28), xdot (n,28)) per smooth segment
+    segments = []   # (t (n,), x (n, n_state), xdot (n, n_state)) per smooth segment
     q0, qd0, phi0 = model.get_state(exu.ConfigurationType.Initial)
     x_start = np.concatenate([q0, qd0, phi0])
     wall_solve = 0.0
@@ -274,7 +289,7 @@ def _integrate_exudyn(sc: Scenario, model: MbsModel, breaks, lim, names, bar):
                 model.set_initial_state(x_start[:12], x_start[12:24], x_start[24:])
                 f0 = AssembledRHS(model)(a, x_start)
             else:
-                f0 = np.zeros(28)
+                f0 = np.zeros(model.n_state)
             rec_t[:] = [a]
             rec_x[:] = [x_start]
             rec_dx[:] = [f0]
@@ -382,29 +397,52 @@ def solver_messages(text: str) -> list[str]:
 
 
 def timeseries(model: MbsModel, t, q, qd, phi) -> dict:
-    """All output rows (docs/architecture.md keys) from the states on the grid."""
+    """All output rows (docs/architecture.md keys) from the states on the grid; ``phi`` (nt, n_el):
+    the fluxes, then the loop states of a current-regulated supply. The supply side: the source
+    voltages u_source (nt, n_s) and currents i_source (nt, n_s), the electric power P_supply = Σ u_s I_s
+    delivered to the coils and wiring, and with active control the controller's offsets du_control
+    (nt, n_s) and its share of the power P_control = Σ Δu_s I_s."""
     nt = len(t)
     n_e = model.n_e
+    phi = np.asarray(phi, dtype=float).reshape(nt, -1)
     F_N = np.empty((nt, 4, n_e))
     F_R = np.empty((nt, 4, n_e, 2))
     v_rel = np.empty((nt, 4, n_e, 2))
     gap = np.empty((nt, 4, n_e))
-    i_br = np.empty((nt, 2))
+    ns = mc._pack(model.core).ns
+    i_br = None
+    u_src = np.empty((nt, ns))
+    i_src = np.empty((nt, ns))
+    du = np.zeros((nt, ns))
     P = np.empty(nt)
     dr = model.drive
     for j in range(nt):
-        ev = mc.evaluate(model.core, q[j].reshape(4, 3), qd[j].reshape(4, 3), phi[j], dr.v(t[j]), dr.u(t[j]))
+        v, u = dr.v(t[j]), dr.u(t[j])
+        uin = model.inputs(v, u, q[j], qd[j], phi[j])
+        ev = mc.evaluate(model.core, q[j].reshape(4, 3), qd[j].reshape(4, 3), phi[j], v, uin)
         F_N[j] = ev.F_N
         F_R[j] = ev.F_R
         v_rel[j] = ev.v_r
         gap[j] = ev.gap
+        if i_br is None:
+            i_br = np.empty((nt, ev.i.size))
         i_br[j] = ev.i
         P[j] = ev.P_contact.sum()
+        u_src[j], i_src[j] = mc.source_state(model.core, ev, phi[j], uin)
+        if model.control is not None:
+            du[j] = np.asarray(uin)[1:]
     F_pad = model.pad_forces(q, qd)
     E = np.concatenate([[0.0], np.cumsum(0.5 * (P[1:] + P[:-1]) * np.diff(t))]) if nt > 1 else np.zeros(1)
-    return {
+    out = {
         "t": np.asarray(t, float), "v_v": dr.v_array(t), "u_B": dr.u_array(t),
-        "q": q.reshape(nt, 4, 3), "qd": qd.reshape(nt, 4, 3), "phi": np.asarray(phi),
-        "i_branch": i_br, "F_N": F_N, "F_R": F_R, "v_rel": v_rel, "gap": gap,
-        "F_pad": F_pad, "F_brake": F_pad.sum(axis=1), "P_mech": P, "E_mech": E,
+        "q": q.reshape(nt, 4, 3), "qd": qd.reshape(nt, 4, 3), "phi": phi[:, :4],
+        "i_branch": i_br if i_br is not None else np.zeros((0, 2)), "F_N": F_N, "F_R": F_R, "v_rel": v_rel,
+        "gap": gap, "F_pad": F_pad, "F_brake": F_pad.sum(axis=1), "P_mech": P, "E_mech": E,
+        "u_source": u_src, "i_source": i_src, "P_supply": np.sum(u_src * i_src, axis=1),
     }
+    if phi.shape[1] > 4:
+        out["loop_states"] = phi[:, 4:]
+    if model.control is not None:
+        out["du_control"] = du
+        out["P_control"] = np.sum(du * i_src, axis=1)
+    return out

@@ -30,6 +30,13 @@
     band_high_hz = 60.0
     n_lines = 64
     seed = 0
+    [control]                           # optional: active voltage control of the full frame (thesis §3.4)
+    strategy = "none"                   # "constant-force" | "anti-phase" (mbs.full_control); inputs: the
+                                        # source voltages of supply.wiring, limit supply.voltage_limit_V
+    gain_Wb_per_rad = 0.3               # anti-phase gain k = φ̂/α̂; default 1.05 × k_min over the manoeuvre
+    form = "model"                      # "model" (default) or "harmonic" (thesis Eq. 8's substitution)
+    n_velocities = 40                   # design velocities of the gain schedule (manoeuvre range)
+    v_min_kmh = 0.5                     # lowest design velocity (the gains are held below)
 
 Any unknown key, wrong type or out-of-range value raises
 ``mtb_mbs.model.params.ParameterError`` naming the file and the key.
@@ -52,7 +59,8 @@ METHODS = ("DOPRI5", "RK44", "RK67", "ODE23", "ExplicitEuler", "ExplicitMidpoint
 EXPLICIT = ("DOPRI5", "RK44", "RK67", "ODE23", "ExplicitEuler", "ExplicitMidpoint", "RK33")
 # not Exudyn: the compiled Rosenbrock integrator on the plain full-model RHS with its exact Jacobian
 COMPILED = ("RODAS4",)
-TOP_KEYS = ("name", "description", "params", "manoeuvre", "solver", "model", "excitation")
+TOP_KEYS = ("name", "description", "params", "manoeuvre", "solver", "model", "excitation", "control")
+CONTROL_STRATEGIES = ("none", "constant-force", "anti-phase")
 
 
 @dataclass(frozen=True)
@@ -92,6 +100,20 @@ class ModelChoice:
 
 
 @dataclass(frozen=True)
+class ControlChoice:
+    """Active voltage control of the full frame (``mtb_mbs.mbs.full_control``), see the module docstring."""
+    strategy: str = "none"
+    gain_Wb_per_rad: float | None = None
+    form: str = "model"
+    n_velocities: int = 40
+    v_min_kmh: float = 0.5
+
+    @property
+    def active(self) -> bool:
+        return self.strategy != "none"
+
+
+@dataclass(frozen=True)
 class Scenario:
     name: str
     path: str
@@ -103,6 +125,7 @@ class Scenario:
     model: ModelChoice = field(default_factory=ModelChoice)
     excitation: Disturbance = field(default_factory=Disturbance)
     notes: tuple = ()                   # explicit warnings about the input (printed by the CLI)
+    control: ControlChoice = field(default_factory=ControlChoice)
 
 
 # (type, lo, hi, lo_inclusive, hi_inclusive) or a tuple of allowed strings
@@ -128,6 +151,13 @@ _RULES: dict[str, dict[str, Any]] = {
     "model": {
         "frame": ("condensed", "beams"),
         "kinematics": ("exact", "linear"),
+    },
+    "control": {
+        "strategy": CONTROL_STRATEGIES,
+        "gain_Wb_per_rad": (float, 0.0, 1e3, True, True),
+        "form": ("model", "harmonic"),
+        "n_velocities": (int, 2, 400, True, True),
+        "v_min_kmh": (float, 0.0, 400.0, False, True),
     },
     "excitation": {
         "yaw_moment_rms_Nm": (float, 0.0, 1e5, True, False),
@@ -222,9 +252,31 @@ def load_scenario(scenario: str | Path | None = None) -> Scenario:
     if mod.frame == "beams" and sol.method in EXPLICIT:
         raise ParameterError(f"{ps}: model.frame = 'beams' needs an implicit solver.method "
                              f"(GeneralizedAlpha, TrapezoidalIndex2), got '{sol.method}'")
+    ctl = _check_table(ps, "control", table.get("control", {}), ControlChoice)
+    if ctl.active:
+        if sol.method in COMPILED:
+            raise ParameterError(f"{ps}: control.strategy = '{ctl.strategy}': the state feedback runs in the Exudyn "
+                                 f"user functions; solver.method = '{sol.method}' would ignore it (use DOPRI5)")
+        if mod.frame != "condensed":
+            raise ParameterError(f"{ps}: control.strategy = '{ctl.strategy}': the gains come from the condensed "
+                                 f"frame's linearization; model.frame = '{mod.frame}' is not supported")
+        if params.supply.regulation != "voltage":
+            raise ParameterError(f"{ps}: control.strategy = '{ctl.strategy}' acts on the source voltages; "
+                                 f"supply.regulation = '{params.supply.regulation}' leaves them to the chopper "
+                                 "(allowed: 'voltage')")
+        if ctl.v_min_kmh >= man.initial_velocity_kmh:
+            raise ParameterError(f"{ps}: control.v_min_kmh = {ctl.v_min_kmh:g}: must be < "
+                                 f"manoeuvre.initial_velocity_kmh = {man.initial_velocity_kmh:g}")
+    elif ctl.gain_Wb_per_rad is not None:
+        raise ParameterError(f"{ps}: control.gain_Wb_per_rad is given but control.strategy = 'none' "
+                             "(allowed: 'constant-force', 'anti-phase')")
+    if ctl.strategy == "constant-force" and ctl.gain_Wb_per_rad not in (None, 0.0):
+        raise ParameterError(f"{ps}: control.gain_Wb_per_rad = {ctl.gain_Wb_per_rad:g}: only the 'anti-phase' "
+                             "strategy has a gain")
     notes = _check_manoeuvre(ps, man, set(table.get("manoeuvre", {})))
     return Scenario(name=name, path=ps, description=desc, params=params, params_overrides=overrides,
-                    manoeuvre=man, solver=sol, model=mod, excitation=excitation, notes=tuple(notes))
+                    manoeuvre=man, solver=sol, model=mod, excitation=excitation, notes=tuple(notes),
+                    control=ctl)
 
 
 def _check_manoeuvre(ps: str, man: Manoeuvre, given: set) -> list[str]:
@@ -265,4 +317,5 @@ def scenario_to_dict(sc: Scenario) -> dict:
 
     return {"name": sc.name, "path": sc.path, "description": sc.description,
             "params_overrides": sc.params_overrides, "manoeuvre": d(sc.manoeuvre),
-            "solver": d(sc.solver), "model": d(sc.model), "excitation": d(sc.excitation)}
+            "solver": d(sc.solver), "model": d(sc.model), "excitation": d(sc.excitation),
+            "control": d(sc.control)}

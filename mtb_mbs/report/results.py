@@ -16,6 +16,12 @@ from mtb_mbs.report.signals import dominant_frequency, envelope, moving_max, mov
 
 NPZ_KEYS = ("t", "v_v", "q", "qd", "phi", "i_branch", "F_N", "F_R", "v_rel", "gap", "F_pad", "F_brake",
             "P_mech", "E_mech")
+# written when present: the supply side (report.supply) and a current-regulated supply's loop states
+NPZ_OPTIONAL = ("u_source", "i_source", "P_supply", "du_control", "P_control", "loop_states")
+
+
+def _keys(rows: dict) -> tuple:
+    return NPZ_KEYS + tuple(k for k in NPZ_OPTIONAL if k in rows)
 
 
 # ---------------------------------------------------------------- atomic writes
@@ -51,7 +57,7 @@ def csv_columns(rows: dict) -> tuple[list[str], np.ndarray]:
     """Flatten the timeseries: one column per scalar, e.g. q_2_psi, F_R_1_3_x (1-based corner/element)."""
     names, cols = [], []
     comp = {"q": ("x", "y", "psi"), "qd": ("x", "y", "psi")}
-    for key in NPZ_KEYS:
+    for key in _keys(rows):
         a = np.asarray(rows[key])
         nt = a.shape[0]
         if a.ndim == 1:
@@ -69,8 +75,8 @@ def csv_columns(rows: dict) -> tuple[list[str], np.ndarray]:
                     parts.append("xy"[ii])
                 elif key == "F_pad":
                     parts.append(("left", "right")[ii])
-                elif key == "i_branch":
-                    parts.append(("14", "23")[ii])
+                elif key == "i_branch" and a.shape[-1] == 2:
+                    parts.append(("14", "23")[ii])   # the two-branch wirings (diagonal: 13, 24 in that order)
                 else:
                     parts.append(str(ii + 1))
             names.append("_".join([key] + parts))
@@ -199,6 +205,9 @@ def summarize(res, rows: dict) -> dict:
         "hopf_points": hopf,
         "stability_verdict": verdict,
     }
+    from mtb_mbs.report.supply import supply_summary
+
+    s.update(supply_summary(res, rows, sl))     # "supply" and (active control) "control"
     return s
 
 
@@ -266,7 +275,7 @@ def write_results(outdir: str | Path, res, *, plots: bool = True, csv: bool = Tr
         + (["plots"] if plots else [])
     with tqdm(total=len(steps), desc="writing results", unit="file", disable=not progress, leave=False) as bar:
         bar.set_postfix_str("timeseries.npz")
-        write_npz(outdir / "timeseries.npz", {k: rows[k] for k in NPZ_KEYS})
+        write_npz(outdir / "timeseries.npz", {k: rows[k] for k in _keys(rows)})
         bar.update()
         if csv:
             bar.set_postfix_str("timeseries.csv")
@@ -281,6 +290,10 @@ def write_results(outdir: str | Path, res, *, plots: bool = True, csv: bool = Tr
 
             bar.set_postfix_str("plots")
             write_plots(outdir, rows, summary)
+            from mtb_mbs.report.supply import write_supply_plot
+
+            ov = res.scenario.params_overrides
+            write_supply_plot(outdir, rows, summary, res.scenario.name + (f" {ov}" if ov else ""))
             bar.update()
     write_readme(outdir, summary)
     return summary

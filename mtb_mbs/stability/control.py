@@ -166,39 +166,22 @@ def _worst_closed_loop(lins, k):
                for L in lins)
 
 
-def gain_window(system, v_values=None, *, k_lo: float | None = None, k_hi: float | None = None,
-                n_grid: int = 281, rel_tol: float = 1e-3, margin: float = 0.0):
-    """Stable range [k_min, k_max] of the anti-phase gain over ``v_values``
-    (default 150 → 0.5 km/h, 60 points).
-
-    max Re λ_cl(k) over the velocities is not monotone in k: k damps the
-    critical pair, but the static part of K (−kω/C_u on Δα) raises the flux
-    at standstill-like (DC) perturbations by kω/(∂C_φ/∂φ) per rad, and the
-    flux-dependent friction moment then diverges (a real eigenvalue crosses
-    zero) above some k_max.  A geometric grid over [k_lo, k_hi] (default
-    1e-5…1e2 × the steady flux per rad) finds the first stable gain; both ends
-    are refined by bisection to ``rel_tol``.  Returns (k_min, k_max); raises
-    ControlError if no grid gain stabilizes the whole range.
-    """
-    _require_quarter(system)
-    if v_values is None:
-        v_values = velocity_grid_kmh(150, 0.5, 60) * KMH
-    lins = [linearize(system, v) for v in v_values]
-    stable = lambda k: _worst_closed_loop(lins, k) < -margin  # noqa: E731
-    if stable(0.0):
-        lo_end = 0.0
-    else:
-        lo_end = None
-    phi_scale = float(np.max([abs(L.x0[system.flux_index]) for L in lins]))
-    k_lo = 1e-5 * phi_scale if k_lo is None else k_lo
-    k_hi = 1e2 * phi_scale if k_hi is None else k_hi
+def stable_gain_window(worst, *, k_lo: float, k_hi: float, n_grid: int = 281, rel_tol: float = 1e-3,
+                       margin: float = 0.0):
+    """Stable range [k_min, k_max] of a scalar gain k ≥ 0, given ``worst(k)`` = the largest real part
+    of the closed-loop eigenvalues over all velocities: a geometric grid over [k_lo, k_hi] finds the
+    first stable gain (worst(k) < −margin; k = 0 checked first), both ends refined by bisection to
+    ``rel_tol``. k_max = inf if the grid's last gain is stable. Raises ControlError if no gain of the
+    grid is stable (naming the best one)."""
+    stable = lambda k: worst(k) < -margin  # noqa: E731
+    lo_end = 0.0 if stable(0.0) else None
     grid = np.geomspace(k_lo, k_hi, n_grid)
     flags = [stable(k) for k in grid]
     if not any(flags):
-        best = min(grid, key=lambda k: _worst_closed_loop(lins, k))
+        best = min(grid, key=worst)
         raise ControlError(
             f"no anti-phase gain k in [{k_lo:.3g}, {k_hi:.3g}] Wb/rad stabilizes the whole velocity "
-            f"range; best k = {best:.4g} Wb/rad leaves max Re λ = {_worst_closed_loop(lins, best):.4g} 1/s")
+            f"range; best k = {best:.4g} Wb/rad leaves max Re λ = {worst(best):.4g} 1/s")
     j = flags.index(True)
 
     def bisect(a, b, a_stable):
@@ -220,6 +203,31 @@ def gain_window(system, v_values=None, *, k_lo: float | None = None, k_hi: float
         jj += 1
     k_max = np.inf if jj + 1 == len(grid) else bisect(grid[jj], grid[jj + 1], True)[0]
     return float(k_min), float(k_max)
+
+
+def gain_window(system, v_values=None, *, k_lo: float | None = None, k_hi: float | None = None,
+                n_grid: int = 281, rel_tol: float = 1e-3, margin: float = 0.0):
+    """Stable range [k_min, k_max] of the anti-phase gain over ``v_values``
+    (default 150 → 0.5 km/h, 60 points).
+
+    max Re λ_cl(k) over the velocities is not monotone in k: k damps the
+    critical pair, but the static part of K (−kω/C_u on Δα) raises the flux
+    at standstill-like (DC) perturbations by kω/(∂C_φ/∂φ) per rad, and the
+    flux-dependent friction moment then diverges (a real eigenvalue crosses
+    zero) above some k_max.  A geometric grid over [k_lo, k_hi] (default
+    1e-5…1e2 × the steady flux per rad) finds the first stable gain; both ends
+    are refined by bisection to ``rel_tol`` (:func:`stable_gain_window`).
+    Returns (k_min, k_max); raises ControlError if no grid gain stabilizes the whole range.
+    """
+    _require_quarter(system)
+    if v_values is None:
+        v_values = velocity_grid_kmh(150, 0.5, 60) * KMH
+    lins = [linearize(system, v) for v in v_values]
+    phi_scale = float(np.max([abs(L.x0[system.flux_index]) for L in lins]))
+    k_lo = 1e-5 * phi_scale if k_lo is None else k_lo
+    k_hi = 1e2 * phi_scale if k_hi is None else k_hi
+    return stable_gain_window(lambda k: _worst_closed_loop(lins, k), k_lo=k_lo, k_hi=k_hi, n_grid=n_grid,
+                              rel_tol=rel_tol, margin=margin)
 
 
 def minimal_gain(system, v_values=None, **kw) -> float:

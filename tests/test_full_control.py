@@ -1,0 +1,264 @@
+"""Active voltage control of the full frame (mbs.full_control, mbs.feedback; thesis §3.4): the law in the
+Exudyn user functions equals the linear design, what each wiring's voltages can reach of the 28 Hz
+corner-yaw mode, the anti-phase flux phase, closed-loop stability over the braking range (the thesis's
+finding checked on the full model) and the time simulation against the closed-loop eigenvalues."""
+from __future__ import annotations
+
+import dataclasses
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from mtb_mbs.mbs import full_control as fc
+from mtb_mbs.mbs.assembly import Drive, build_model
+from mtb_mbs.mbs.full_rhs import FullModel
+from mtb_mbs.mbs.full_system import FullSystem
+from mtb_mbs.mbs.linearize import AssembledRHS, constant_inputs
+from mtb_mbs.model.params import ParameterError, load_params
+from mtb_mbs.stability.control import ControlError
+from mtb_mbs.stability.eigen import eigen_of_jacobian
+from mtb_mbs.stability.hopf import velocity_grid_kmh
+
+from finite_differences import d8
+
+KMH = 1 / 3.6
+CRIT = {"friction.characteristic": "contaminated"}
+# the supply voltage that drives the reference coil current (7.86 A) in each wiring (by hand)
+VOLT = {"series_branches": 110.0, "diagonal": 110.0, "parallel": 110.0 / 14.0 * 8.5, "individual": 110.0 / 14.0 * 7.0}
+
+
+@lru_cache(None)
+def system(wiring="series_branches", extra=()):
+    ov = dict(CRIT, **{"supply.wiring": wiring, "supply.u_B_V": VOLT[wiring]}, **dict(extra))
+    return FullSystem(load_params(overrides=ov))
+
+
+@lru_cache(None)
+def sweep_designs(wiring, extra=(), form="model"):
+    return fc.designs(system(wiring, extra), velocity_grid_kmh(150, 0.5, 40) * KMH, "anti-phase", 0.0, form=form)
+
+
+def test_the_28_hz_mode_needs_antiphase_fluxes_within_each_series_branch():
+    """Open loop, 10 km/h: in the corner-yaw mode the two magnets of a series branch (1 and 4, 2 and 3) have
+    fluxes of equal amplitude in antiphase — the in-branch differential mode, which one branch current
+    neither drives nor holds (its time constant is G/R_eff, not the coil's)."""
+    fs = system()
+    v = 10 * KMH
+    x0 = fs.steady_state(v)
+    e = fs.mode_eigen(eigen_of_jacobian(fs.jacobian(x0, v), v, x0))
+    phi = e.eigvecs[24:28, e.crit]
+    for a, b in ((0, 3), (1, 2)):
+        r = phi[a] / phi[b]
+        assert abs(r) == pytest.approx(1.0, rel=0.02)
+        assert abs(abs(np.degrees(np.angle(r))) - 180.0) < 2.0
+
+
+@pytest.mark.parametrize("wiring,reach", [("series_branches", 0.0), ("parallel", 0.0), ("diagonal", 1.0),
+                                          ("individual", 1.0)])
+def test_which_wiring_reaches_the_corner_yaw_mode(wiring, reach):
+    """The share of the demanded flux input on the open-loop corner-yaw mode that the source voltages reach
+    (least squares): none with series branches 14/23 or the parallel wiring (one current per branch, one
+    voltage for all), all with diagonal branches 13/24 or a supply per magnet. Without reach the anti-phase
+    law leaves the mode's growth rate as it is, whatever the gain."""
+    fs = system(wiring)
+    v = 10 * KMH
+    d = fc.design(fs, v, "anti-phase", 0.5)
+    assert d.reach == pytest.approx(reach, abs=1e-3)
+    x0 = d.x0
+    open_re = fs.mode_eigen(eigen_of_jacobian(d.A, v, x0))
+    closed_re = fs.mode_eigen(eigen_of_jacobian(d.A_cl, v, x0))
+    s_open = open_re.eigvals[open_re.crit].real
+    s_closed = closed_re.eigvals[closed_re.crit].real
+    assert s_open > 1.0
+    if reach == 0.0:
+        assert s_closed == pytest.approx(s_open, abs=0.01 * s_open)
+    else:
+        assert s_closed < -1.0
+
+
+@pytest.mark.parametrize("form", fc.FORMS)
+@pytest.mark.parametrize("k", [0.2, 0.5, 1.0])
+def test_anti_phase_law_enforces_the_flux_phase(form, k):
+    """Closed-loop linearization (individual supplies, 10 km/h): in the corner-yaw mode every magnet's flux
+    is in antiphase with its yaw velocity about the mode's pivot (within 5°) with the amplitude ratio
+    φ̂/α̂ = k (within 3 %) — the demand of thesis Eq. 8 (η_d = π)."""
+    fs = system("individual")
+    d = fc.design(fs, 10 * KMH, "anti-phase", k, form=form)
+    ratio, phase = fc.flux_phase(d, fs)
+    np.testing.assert_array_less(180.0 - np.abs(phase), 5.0)
+    np.testing.assert_allclose(ratio, k, rtol=0.03)
+    # constant force: no flux in the mode
+    d0 = fc.design(fs, 10 * KMH, "constant-force", form=form)
+    r0, _ = fc.flux_phase(d0, fs)
+    assert np.all(r0 < 1e-6 * k)
+
+
+@pytest.mark.parametrize("extra", [(), (("friction.endpiece_characteristic", "weld"),)], ids=["contaminated",
+                                                                                               "contaminated+weld"])
+def test_only_anti_phase_keeps_every_velocity_stable(extra):
+    """Thesis finding (high friction level, steep gradient) on the full model with a supply per magnet:
+    constant-force control leaves the corner-yaw mode unstable (it removes only the small EM coupling),
+    the anti-phase law with k ≥ k_min is stable at every velocity 150 → 0.5 km/h (model form, no upper gain
+    limit found up to 100 Wb/rad)."""
+    fs = system("individual", extra)
+    ds = sweep_designs("individual", extra)
+    cf = [fc.design(fs, d.v_v, "constant-force", x0=d.x0) for d in ds]
+    worst_cf = max(np.linalg.eigvals(d.A_cl).real.max() for d in cf)
+    assert worst_cf > 0.5
+    k_min, k_max = fc.gain_window(fs, ds=ds)
+    assert 0.05 < k_min < 2.0 and k_max == np.inf
+    for k in (1.05 * k_min, 3 * k_min):
+        assert max(np.linalg.eigvals(fc.with_gain(d, k).A_cl).real.max() for d in ds) < 0
+    assert max(np.linalg.eigvals(fc.with_gain(d, 0.9 * k_min).A_cl).real.max() for d in ds) > 0
+
+
+def test_harmonic_form_diverges_statically_through_the_pads():
+    """Eq. 8 taken literally (harmonic substitution Δq̈ = −ω²Δq, position feedback −kω D_m Δq): a static
+    displacement raises the flux and hence the friction force that caused it — a real eigenvalue crosses
+    zero before the corner-yaw mode is damped, so no gain stabilizes the full frame."""
+    fs = system("individual")
+    with pytest.raises(ControlError, match="no anti-phase gain"):
+        fc.gain_window(fs, ds=sweep_designs("individual", form="harmonic"))
+    d = fc.design(fs, 2 * KMH, "anti-phase", 0.2, form="harmonic")
+    ev = np.linalg.eigvals(d.A_cl)
+    top = ev[np.argmax(ev.real)]
+    assert top.real > 0 and abs(top.imag) < 1e-9
+
+
+@pytest.fixture(scope="module")
+def controlled_model():
+    p = load_params(overrides=dict(CRIT, **{"supply.wiring": "individual", "supply.u_B_V": VOLT["individual"]}))
+    model = build_model(p, Drive(v0_m_s=10 * KMH, u_on_V=VOLT["individual"]))
+    fs = FullSystem.from_model(FullModel.from_model(model), u_B=VOLT["individual"])
+    ds = fc.designs(fs, np.array([14.0, 10.0, 6.0]) * KMH, "anti-phase", 0.4)
+    model.set_control(fc.schedule(fs, None, "anti-phase", 0.4, ds=ds))
+    return model, fs, ds
+
+
+def test_assembled_closed_loop_equals_the_design(controlled_model):
+    """The Exudyn user functions evaluate the scheduled law: the assembled RHS equals FullModel's with the
+    law's inputs (round-off), and its Jacobian (8th-order differences) at a design velocity is A − B K."""
+    model, fs, ds = controlled_model
+    d = ds[1]
+    v, u = d.v_v, VOLT["individual"]
+    rng = np.random.default_rng(3)
+    x = d.x0.copy()
+    x[:12] += rng.normal(size=12) * 1e-5
+    x[12:24] += rng.normal(size=12) * 1e-3
+    with constant_inputs(model, v, u):
+        f = AssembledRHS(model)
+        fa = f(0.0, x)
+        uin = model.inputs(v, u, x[:12], x[12:24], x[24:])
+        assert np.abs(uin[1:]).max() > 1e-3                      # the controller acts
+        fp = fs.model.rhs(x, v, uin)
+        scale = np.maximum(np.abs(fp), 1e-300)
+        np.testing.assert_array_less(np.abs(fa - fp), 1e-10 * np.concatenate(
+            [np.full(12, np.abs(fp[:12]).max()), np.full(12, np.abs(fp[12:24]).max()), np.full(4, np.abs(fp[24:]).max())]))
+        h = np.concatenate([np.full(12, 1e-7), np.full(12, 1e-5), np.full(4, 1e-6)])
+        Jfd = np.column_stack([d8(lambda z: f(0.0, z), d.x0, np.eye(28)[j], h[j]) for j in range(28)])
+    A_cl = d.A_cl
+    row = np.abs(A_cl).max(axis=1, keepdims=True)
+    np.testing.assert_array_less(np.abs(Jfd - A_cl) / row, 1e-6)
+
+
+def test_current_regulated_assembly_equals_full_model():
+    """The ODE1 node carries the chopper's loop states after the fluxes: assembled Exudyn RHS = FullModel."""
+    p = load_params(overrides=dict(CRIT, **{"supply.regulation": "current"}))
+    model = build_model(p, Drive(v0_m_s=10 * KMH))
+    fm = FullModel.from_model(model)
+    assert model.n_el == 8 and fm.n_state == 32
+    x0 = fm.steady_state(10 * KMH, 110.0)
+    rng = np.random.default_rng(2)
+    x = x0 + np.concatenate([rng.normal(size=12) * 1e-4, rng.normal(size=12) * 1e-2,
+                             1e-3 * x0[24:28] * rng.normal(size=4), 1e-3 * (np.abs(x0[28:]) + 1) * rng.normal(size=4)])
+    with constant_inputs(model, 10 * KMH, 110.0):
+        fa = AssembledRHS(model)(0.0, x)
+    fp = fm.rhs(x, 10 * KMH, 110.0)
+    np.testing.assert_allclose(fa, fp, rtol=1e-11, atol=1e-11 * np.abs(fp).max())
+
+
+# ------------------------------------------------------------------ time simulation vs eigenvalues
+def _envelope_rate(t, y, t0, t1):
+    """Least-squares slope of ln |peaks| of an oscillation between t0 and t1."""
+    s = y - np.polyval(np.polyfit(t, y, 2), t)                 # remove the quasi-static drift
+    k = np.flatnonzero((np.abs(s[1:-1]) >= np.abs(s[:-2])) & (np.abs(s[1:-1]) > np.abs(s[2:]))) + 1
+    k = k[(t[k] >= t0) & (t[k] <= t1)]
+    return np.polyfit(t[k], np.log(np.abs(s[k])), 1)[0]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("k", [0.12, 0.6])
+def test_time_simulation_decays_at_the_closed_loop_rate(k):
+    """Exudyn closed loop at constant 10 km/h (supply per magnet, anti-phase): started on the closed-loop
+    corner-yaw mode, the yaw envelope grows (k = 0.12) or decays (k = 0.6) at Re λ of the closed-loop
+    linearization within 10 %."""
+    from mtb_mbs.model.scenario import load_scenario
+    from mtb_mbs.mbs.simulate import run
+
+    sc = load_scenario("critical_braking_control")
+    sc = dataclasses.replace(
+        sc, manoeuvre=dataclasses.replace(sc.manoeuvre, initial_velocity_kmh=10.0, deceleration_m_s2=0.0,
+                                          duration_s=2.5, current_shutdown_s=None, perturbation_yaw_rad=0.0),
+        excitation=dataclasses.replace(sc.excitation, yaw_moment_rms_Nm=0.0),
+        control=dataclasses.replace(sc.control, gain_Wb_per_rad=k, n_velocities=4, v_min_kmh=5.0))
+    fs = system("individual")
+    d = fc.design(fs, 10 * KMH, "anti-phase", k)
+    e = fs.mode_eigen(eigen_of_jacobian(d.A_cl, d.v_v, d.x0))
+    lam = e.eigvals[e.crit]
+    w = e.eigvecs[:, e.crit]
+    x0 = d.x0 + np.real(w / w[2]) * 2e-5 * (1.0 if lam.real < 0 else 0.1)
+    res = run(sc, progress=False, x0=x0, postprocess=False)
+    assert res.control["gain_Wb_per_rad"] == k
+    rate = _envelope_rate(res.t, res.q[:, 2], 0.3, 2.4)
+    assert rate == pytest.approx(lam.real, rel=0.10)
+
+
+# ------------------------------------------------------------------ scenario keys and the CLI
+@pytest.mark.parametrize("table,match", [
+    ({"strategy": "bang-bang"}, "control.strategy"),
+    ({"strategy": "none", "gain_Wb_per_rad": 0.3}, "control.gain_Wb_per_rad is given"),
+    ({"strategy": "constant-force", "gain_Wb_per_rad": 0.3}, "only the 'anti-phase' strategy"),
+    ({"strategy": "anti-phase", "form": "exact"}, "control.form"),
+    ({"strategy": "anti-phase", "n_velocities": 1}, "control.n_velocities"),
+    ({"strategy": "anti-phase", "colour": 1}, "unknown key 'colour'"),
+])
+def test_bad_control_table_names_file_and_key(tmp_path, table, match):
+    from mtb_mbs.model.scenario import load_scenario
+
+    body = "\n".join(f"{k} = {v!r}".replace("'", '"') for k, v in table.items())
+    f = tmp_path / "s.toml"
+    f.write_text(f"[manoeuvre]\ninitial_velocity_kmh = 20.0\n[control]\n{body}\n")
+    with pytest.raises(ParameterError, match=match):
+        load_scenario(f)
+
+
+def test_control_refuses_the_compiled_solver_and_current_regulation(tmp_path):
+    from mtb_mbs.model.scenario import load_scenario
+
+    f = tmp_path / "s.toml"
+    f.write_text('[control]\nstrategy = "constant-force"\n[solver]\nmethod = "RODAS4"\n')
+    with pytest.raises(ParameterError, match="solver.method = 'RODAS4' would ignore it"):
+        load_scenario(f)
+    f.write_text('[params]\nsupply.regulation = "current"\n[control]\nstrategy = "constant-force"\n')
+    with pytest.raises(ParameterError, match="supply.regulation = 'current'"):
+        load_scenario(f)
+
+
+def test_cli_stability_full_model_with_control(capsys):
+    import json
+
+    from mtb_mbs.cli import main
+
+    rc = main(["stability", "--model", "full", "--friction", "contaminated", "--control", "anti-phase",
+               "--set", "supply.wiring=individual", "--set", f"supply.u_B_V={VOLT['individual']}",
+               "--n", "12", "--json"])
+    assert rc == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["hopf"] == [] and max(out["max_real"]) < 0
+    assert out["k_min_Wb_per_rad"] > 0 and out["gain_Wb_per_rad"] == pytest.approx(1.05 * out["k_min_Wb_per_rad"])
+    assert out["control_inputs"] == ["1", "2", "3", "4"]
+    rc = main(["stability", "--model", "full", "--friction", "contaminated", "--control", "anti-phase",
+               "--v-max-kmh", "20", "--n", "8"])
+    err = capsys.readouterr()
+    assert rc == 2 and "no anti-phase gain" in err.err
