@@ -54,17 +54,22 @@ def test_the_28_hz_mode_needs_antiphase_fluxes_within_each_series_branch():
         assert abs(abs(np.degrees(np.angle(r))) - 180.0) < 2.0
 
 
-@pytest.mark.parametrize("wiring,reach", [("series_branches", 0.0), ("parallel", 0.0), ("diagonal", 1.0),
-                                          ("individual", 1.0)])
-def test_which_wiring_reaches_the_corner_yaw_mode(wiring, reach):
-    """The share of the demanded flux input on the open-loop corner-yaw mode that the source voltages reach
-    (least squares): none with series branches 14/23 or the parallel wiring (one current per branch, one
-    voltage for all), all with diagonal branches 13/24 or a supply per magnet. Without reach the anti-phase
-    law leaves the mode's growth rate as it is, whatever the gain."""
+@pytest.mark.parametrize("wiring,reach,reach_cancel", [("series_branches", 0.0, 0.0), ("parallel", 0.0, 0.0),
+                                                        ("diagonal", 1.0, None), ("individual", 1.0, 1.0)])
+def test_which_wiring_reaches_the_corner_yaw_mode(wiring, reach, reach_cancel):
+    """The share of the anti-phase demand (flux ∝ α̇) on the open-loop corner-yaw mode that the source voltages
+    reach (least squares): none with series branches 14/23 or the parallel wiring (one current per branch, one
+    voltage for all), all with diagonal branches 13/24 or a supply per magnet; the constant-force demand (cancel
+    the flux's response to the motion): none / none / partly / all. Without reach the anti-phase law leaves the
+    mode's growth rate as it is, whatever the gain."""
     fs = system(wiring)
     v = 10 * KMH
     d = fc.design(fs, v, "anti-phase", 0.5)
     assert d.reach == pytest.approx(reach, abs=1e-3)
+    if reach_cancel is not None:
+        assert d.reach_cancel == pytest.approx(reach_cancel, abs=1e-3)
+    else:
+        assert 0.01 < d.reach_cancel < 0.5
     x0 = d.x0
     open_re = fs.mode_eigen(eigen_of_jacobian(d.A, v, x0))
     closed_re = fs.mode_eigen(eigen_of_jacobian(d.A_cl, v, x0))
@@ -262,3 +267,27 @@ def test_cli_stability_full_model_with_control(capsys):
                "--v-max-kmh", "20", "--n", "8"])
     err = capsys.readouterr()
     assert rc == 2 and "no anti-phase gain" in err.err
+
+
+@pytest.mark.slow
+def test_closed_loop_critical_braking_suppresses_the_vibration(tmp_path):
+    """critical_braking_control (a supply per magnet, anti-phase, k = 1.05 k_min): the 28 Hz vibration that grows
+    in critical_braking to ≈ 9.5 mrad (tests/test_critical_reference.py) stays at the forced level of the
+    disturbance; the summary carries the gains, the closed-loop stability and the controller's voltage and
+    power, which stay far below the limit and the coil power."""
+    from mtb_mbs.mbs.simulate import run
+    from mtb_mbs.model.scenario import load_scenario
+    from mtb_mbs.report.results import write_results
+
+    res = run(load_scenario("critical_braking_control"), progress=False)
+    s = write_results(tmp_path, res, plots=True)
+    assert (tmp_path / "supply.png").is_file()
+    ctl = s["control"]
+    assert ctl["strategy"] == "anti-phase" and ctl["closed_loop_stable"]
+    assert ctl["gain_Wb_per_rad"] == pytest.approx(1.05 * ctl["k_min_Wb_per_rad"])
+    assert not s["vibrations_grow"]
+    assert s["max_corner_yaw_amplitude_rad"] < 3 * s["corner_yaw_floor_amplitude_rad"] < 2e-4
+    assert 0 < max(ctl["control_voltage_peak_V"]) < 0.05 * ctl["voltage_limit_V"]
+    assert not ctl["voltage_limit_reached"]
+    assert 0 < ctl["control_power_rms_W"] < 0.01 * s["supply"]["power_mean_W"]
+    assert s["supply"]["power_mean_W"] == pytest.approx(4 * 7.857 ** 2 * 7.0, rel=0.01)   # 4 coils, R_c + R_w

@@ -103,13 +103,12 @@ def cmd_run(args) -> int:
           f"(real-time factor {summary['real_time_factor']:.3g}); dominant vibration frequency "
           f"{f:.3g} Hz (pad force {summary['pad_force_dominant_frequency_hz']:.3g} Hz); vibrations grow: "
           f"{summary['vibrations_grow']}; results in {out}")
-    print(f"{sc.name}: {summary['stability_verdict']}")
     ctl = summary.get("control")
+    print(f"{sc.name}: {'open loop: ' if ctl else ''}{summary['stability_verdict']}")
     if ctl:
         print(f"{sc.name}: control {ctl['strategy']} ({ctl['form']}) on the source voltages "
-              f"{', '.join(ctl['inputs'])}, k = {ctl['gain_Wb_per_rad']:.4g} Wb/rad; closed loop "
-              f"{'stable' if ctl['closed_loop_stable'] else 'NOT stable'} at the design velocities "
-              f"(max Re λ {max(ctl['closed_loop_max_real_per_s']):.3g} 1/s); peak |Δu| "
+              f"{', '.join(ctl['inputs'])}, k = {ctl['gain_Wb_per_rad']:.4g} Wb/rad; {ctl['closed_loop_verdict']}; "
+              f"peak |Δu| "
               f"{max(ctl['control_voltage_peak_V']):.3g} V (RMS {max(ctl['control_voltage_rms_V']):.3g} V), "
               f"control power peak {ctl['control_power_peak_W']:.3g} W (RMS {ctl['control_power_rms_W']:.3g} W)"
               + ("; the voltage limit was reached" if ctl["voltage_limit_reached"] else ""))

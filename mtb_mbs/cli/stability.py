@@ -162,7 +162,7 @@ def analyse(model_name: str, params, *, control: str = "none", gain: float | Non
         out["control_form"] = control_form
         out["control_inputs"] = list(fc.SOURCE_NAMES[params.supply.wiring])
         ds = fc.designs(model, v, "anti-phase" if control == "anti-phase" else control, 0.0, form=control_form)
-        out["control_reach"] = [d.reach for d in ds]
+        out["control_reach"] = [d.reach if control == "anti-phase" else d.reach_cancel for d in ds]
         if control == "anti-phase":
             try:
                 k_min, k_max = fc.gain_window(model, ds=ds)
@@ -399,7 +399,7 @@ def _stability(args, p, out_dir, label: str = "") -> int:
     if "control_inputs" in res:
         reach = np.array(res["control_reach"])
         print(f"# inputs: source voltages {', '.join(res['control_inputs'])} (supply.wiring {p.supply.wiring}); "
-              f"form {res['control_form']}; reached share of the demanded flux on the corner-yaw mode "
+              f"form {res['control_form']}; share of the strategy's flux demand the sources reach on the corner-yaw mode "
               f"{reach.min():.3f}..{reach.max():.3f}")
     keys = list(res["energy"])
     print(f"{'v_kmh':>8} {'max_Re_1/s':>11} {'freq_Hz':>8} {'critRe_1/s':>11} {'critf_Hz':>8}  "

@@ -33,8 +33,9 @@ Two forms of the law (``form``):
   harmonic mode at ω; constant-force (k = 0) is the same law in both.
 
 With fewer inputs than magnets B_φ (4 × n_s) has rank n_s < 4 and K is the least-squares solution:
-only the part of the demand in the range of B_φ is reached (:attr:`Design.reach`: the reached share
-on the open-loop mode). The closed loop is A_cl = A − B K.
+only the part of the demand in the range of B_φ is reached (:attr:`Design.reach`: the reached share of
+the anti-phase demand on the open-loop mode, :attr:`Design.reach_cancel`: of the constant-force demand).
+The closed loop is A_cl = A − B K.
 """
 from __future__ import annotations
 
@@ -96,7 +97,8 @@ class Design:
     strategy: str
     k: float
     form: str
-    reach: float            # share of the demanded flux input the sources reach on the open-loop mode (1: all)
+    reach: float            # share of the anti-phase demand (the flux ∝ α̇) the sources reach on the open-loop mode
+    reach_cancel: float = 1.0   # share of the constant-force demand (cancel the flux's response to the motion)
 
     @property
     def A_cl(self) -> np.ndarray:
@@ -120,15 +122,22 @@ def _demand(A, D, w, k, form):
     return R
 
 
+def _share(Bp, R, xh):
+    """|⟨R x̂, P R x̂⟩| / |R x̂|², P = B_φ B_φ⁺ the projection onto the reachable flux inputs."""
+    dem = R @ xh[:28]
+    got = Bp @ (np.linalg.pinv(Bp) @ dem)
+    n = np.vdot(dem, dem).real
+    return float(np.abs(np.vdot(dem, got)) / n) if n > 0 else 1.0
+
+
 def _gains(A, B, D, w, k, form, mode_vec=None):
     R = _demand(A, D, w, k, form)
     Bp = B[24:28]
     K = np.linalg.pinv(Bp) @ R
-    reach = 1.0
-    if mode_vec is not None:
-        dem = R @ mode_vec[:28]
-        got = Bp @ (K @ mode_vec[:28])
-        reach = float(np.abs(np.vdot(dem, got)) / max(np.vdot(dem, dem).real, 1e-300))
+    reach = None
+    if mode_vec is not None:    # on the open-loop mode: the dissipative demand (per unit k) and the cancellation
+        R0 = _demand(A, D, w, 0.0, form)
+        reach = (_share(Bp, _demand(A, D, w, 1.0, form) - R0, mode_vec), _share(Bp, R0, mode_vec))
     return K, reach
 
 
@@ -150,8 +159,9 @@ def design(fs: FullSystem, v_v: float, strategy: str, k: float = 0.0, x0=None, f
     w = float(e.eigvals[e.crit].imag) if e is not None else 2 * np.pi * float(fs.modes.freq_hz[fs.corner_yaw_index])
     D = velocity_map(fs, x0)
     K, reach = _gains(A, B, D, w, k, form, None if e is None else e.eigvecs[:, e.crit])
+    reach = (float("nan"), float("nan")) if reach is None else reach
     return Design(v_v=v_v, x0=x0, A=A, B=B, K=K, omega=w, D_m=D, strategy=strategy, k=float(k), form=form,
-                  reach=reach)
+                  reach=reach[0], reach_cancel=reach[1])
 
 
 def designs(fs: FullSystem, v_values, strategy: str, k: float = 0.0, form: str = "model") -> list[Design]:
@@ -248,7 +258,7 @@ def scenario_control(model, sc):
     info = {"strategy": ctl.strategy, "form": ctl.form, "inputs": list(SOURCE_NAMES[fs.core.supply.wiring]),
             "voltage_limit_V": float(fs.core.supply.voltage_limit_V),
             "design_velocities_kmh": [float(x) / KMH for x in v],
-            "reach": [d.reach for d in ds]}
+            "reach": [d.reach if ctl.strategy == "anti-phase" else d.reach_cancel for d in ds]}
     k = 0.0
     if ctl.strategy == "anti-phase":
         try:
@@ -270,4 +280,9 @@ def scenario_control(model, sc):
     info["closed_loop_max_real_per_s"] = mx
     info["closed_loop_corner_yaw_real_per_s"] = cy
     info["closed_loop_stable"] = bool(max(mx) < 0)
+    j = int(np.argmax(mx))
+    rng = f"{v_hi:.3g} -> {ctl.v_min_kmh:.3g} km/h"
+    info["closed_loop_verdict"] = (
+        f"closed loop stable at every design velocity {rng} (max Re λ = {max(mx):.3g} 1/s)" if max(mx) < 0 else
+        f"closed loop NOT stable: max Re λ = {mx[j]:.3g} 1/s at {v[j] / KMH:.3g} km/h (design velocities {rng})")
     return schedule(fs, v, ctl.strategy, k, ds=ds, form=ctl.form), info

@@ -571,33 +571,21 @@ def _tangent(geo, par, flags, q, qd, phi, v, u, s1, mu, dmu, F_R):
             dz[j, k] = phi[j] * dReff[k]
         dz[j, _LPHI] += R_eff[j]
     # circuit rows: φ̇ linear in z = R_eff φ and u
-    if flags[_F_CIRC] == 0 and flags[_F_GEN] == 0 and u.size == 1:
-        Jz = np.empty((4, 4))
-        Ju = np.empty(4)
-        full_circuit_jac_k(par[_P_N], par[_P_G], par[_P_R14], par[_P_R23], par[_P_RW], Jz, Ju)
-        for k in range(4):
-            row = 3 * m + k
-            for l in range(4):
-                c = Jz[k, l]
-                for r in range(3):
-                    J[row, 3 * l + r] += c * dz[l, r]
-                    J[row, 3 * m + 3 * l + r] += c * dz[l, 3 + r]
-                J[row, 6 * m + l] += c * dz[l, _LPHI]
-                J[row, cv] += c * dz[l, _LV]
-            J[row, cv + 1] = Ju[k]
-    elif flags[_F_CIRC] == 0:   # any wiring / regulation (electromagnetics.circuit.circuit_jac_k)
-        cp = par[_P_CIRC:_P_CIRC + CP_SIZE]
-        ns = int(cp[3])
-        ne = 4 + nx
-        Jz = np.empty((ne, 4))
-        Jx = np.empty((ne, nx))
-        Ju = np.empty(ne)
-        Jd = np.empty((ne, ns))
-        zeta = np.empty(4)
-        for l in range(4):
-            zeta[l] = R_eff[l]
-        circuit_jac_k(cp, phi[:4], zeta, u[0], u[1:], phi[4:4 + nx], Jz, Jx, Ju, Jd)
-        for a in range(ne):
+    if flags[_F_CIRC] == 0:
+        if flags[_F_GEN] == 0 and u.size == 1:   # the reference circuit
+            Jz = np.empty((4, 4))
+            Jx = np.zeros((4, 0))
+            Ju = np.empty(4)
+            full_circuit_jac_k(par[_P_N], par[_P_G], par[_P_R14], par[_P_R23], par[_P_RW], Jz, Ju)
+        else:   # any wiring / regulation (electromagnetics.circuit.circuit_jac_k)
+            cp = par[_P_CIRC:_P_CIRC + CP_SIZE]
+            ns = int(cp[3])
+            Jz = np.empty((4 + nx, 4))
+            Jx = np.empty((4 + nx, nx))
+            Ju = np.empty(4 + nx)
+            Jd = np.empty((4 + nx, ns))
+            circuit_jac_k(cp, phi[:4], R_eff[:4].copy(), u[0], u[1:], phi[4:4 + nx], Jz, Jx, Ju, Jd)
+        for a in range(Jz.shape[0]):
             row = 3 * m + a
             for l in range(4):
                 c = Jz[a, l]
@@ -606,7 +594,7 @@ def _tangent(geo, par, flags, q, qd, phi, v, u, s1, mu, dmu, F_R):
                     J[row, 3 * m + 3 * l + r] += c * dz[l, 3 + r]
                 J[row, 6 * m + l] += c * dz[l, _LPHI]
                 J[row, cv] += c * dz[l, _LV]
-            for c2 in range(nx):
+            for c2 in range(Jx.shape[1]):
                 J[row, 7 * m + c2] += Jx[a, c2]
             J[row, cv + 1] = Ju[a]
     else:
