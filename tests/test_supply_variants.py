@@ -229,3 +229,30 @@ def test_full_model_variants_keep_the_steady_state(wiring, regulation):
     x = fm.steady_state(v, u)
     np.testing.assert_allclose(x[:28], x_ref, rtol=1e-9, atol=1e-14)
     np.testing.assert_allclose(fm.rhs(x, v, u), 0.0, atol=1e-8)
+
+
+@pytest.mark.parametrize("method", ["DOPRI5", "RODAS4"])
+def test_current_regulated_supply_in_the_time_simulation(tmp_path, method):
+    """A run with the chopper's loop states (Exudyn DOPRI5 and the compiled RODAS4): from the quasi-steady state at
+    constant speed (dry rail: stable) nothing moves — every state, the loop states included, stays at the steady
+    state; the source currents are the reference g·u_B and the chopper outputs the steady voltage u_B."""
+    from mtb_mbs.mbs.simulate import run
+    from mtb_mbs.model.scenario import load_scenario
+
+    f = tmp_path / "cur.toml"
+    f.write_text('[params]\nsupply.regulation = "current"\nsupply.current_bandwidth_hz = 20.0\n'
+                 'friction.characteristic = "dry"\n'
+                 '[manoeuvre]\ninitial_velocity_kmh = 30.0\ndeceleration_m_s2 = 0.0\nduration_s = 0.3\n'
+                 'perturbation_yaw_rad = 0.0\n'
+                 f'[solver]\nmethod = "{method}"\nrtol = 1e-8\natol = 1e-10\nmax_step_s = 1e-3\n')
+    sc = load_scenario(f)
+    res = run(sc, progress=False)
+    assert res.model.n_el == 8 and res.phi.shape[1] == 8
+    x0 = np.concatenate([res.q[0], res.qd[0], res.phi[0]])
+    X = np.column_stack([res.q, res.qd, res.phi])
+    scale = np.maximum(np.abs(x0), np.r_[np.full(12, 1e-4), np.full(12, 1e-3), np.full(8, 1e-3)])
+    assert np.max(np.abs(X - x0) / scale) < 1e-5
+    i = res.rows["i_source"]
+    _, g = cc.steady_conductances(sc.params.supply)
+    np.testing.assert_allclose(i, np.broadcast_to(g * 110.0, i.shape), rtol=1e-6)
+    np.testing.assert_allclose(res.rows["u_source"], 110.0, rtol=1e-6)

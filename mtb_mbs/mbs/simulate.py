@@ -343,7 +343,7 @@ def _integrate_rodas(sc: Scenario, model: MbsModel, breaks, lim, names, bar):
     for a, b in zip(breaks[:-1], breaks[1:]):
         c1 = (dr.v(b) - dr.v(a)) / (b - a)
         args = fm.kernel_args(dr.v(a) - c1 * a, c1, dr.u(0.5 * (a + b)), dr.disturbance)
-        f = np.empty(28)
+        f = np.empty(model.n_state)
         full_fun(a, x, args, f)
         model.n_eval += 1
         ts, xs, fs = [np.array([a])], [x[None, :].copy()], [f[None, :].copy()]
@@ -354,7 +354,7 @@ def _integrate_rodas(sc: Scenario, model: MbsModel, breaks, lim, names, bar):
             t_stop = min(b, t + 0.02 * T)
             if b - t_stop < 1e-9 * max(1.0, b):
                 t_stop = b
-            Tb, Xb, Fb = np.empty(cap), np.empty((cap, 28)), np.empty((cap, 28))
+            Tb, Xb, Fb = np.empty(cap), np.empty((cap, model.n_state)), np.empty((cap, model.n_state))
             w0 = time.perf_counter()
             k, t_new, h, status, n_fun, n_jac, n_rej = ros.integrate(
                 args, t, t_stop, x, f, h, s.rtol, s.atol, s.max_step_s, s.min_step_s, Tb, Xb, Fb)
