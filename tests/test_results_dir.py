@@ -9,7 +9,7 @@ import pytest
 from mtb_mbs.cli.app import main
 from mtb_mbs.output import MANIFEST, verify
 from mtb_mbs.report.readme import NPZ_FIELDS, PLOT_FILES, SUMMARY_FIELDS
-from mtb_mbs.report.results import NPZ_KEYS, csv_columns
+from mtb_mbs.report.results import NPZ_KEYS, NPZ_OPTIONAL, csv_columns
 
 SHORT = """description = "Results-directory test: 0.3 s braking at 30 km/h. Second sentence."
 [params]
@@ -63,7 +63,7 @@ def test_every_csv_column_has_a_unit_in_the_readme(run_dir):
     for col in header:
         key = next((k for k in keys if col == k or col.startswith(k + "_")), None)
         assert key is not None and NPZ_FIELDS[key][1], col
-    assert set(NPZ_FIELDS) == set(NPZ_KEYS)
+    assert set(NPZ_FIELDS) == set(NPZ_KEYS) | set(NPZ_OPTIONAL)
 
 
 def test_npz_is_compressed(run_dir):

@@ -32,6 +32,18 @@ NPZ_FIELDS = {
     "P_mech": ("(nt,)", "W", "power of the contact forces (friction and magnetic lateral force) on "
                "the moving magnets (thesis Eq. 4); > 0 feeds energy into the frame motion"),
     "E_mech": ("(nt,)", "J", "running time integral of P_mech"),
+    "u_source": ("(nt,n_s)", "V", "voltage of each source of the wiring (supply.wiring: branches 14, 23 / 13, 24, "
+                 "the one parallel supply, or one per magnet): u_B, plus the controller's offset with active "
+                 "control, or the chopper output with current regulation"),
+    "i_source": ("(nt,n_s)", "A", "current delivered by each source"),
+    "P_supply": ("(nt,)", "W", "electric power delivered by the sources to the coils and their wiring, "
+                 "sum of u_source * i_source"),
+    "du_control": ("(nt,n_s)", "V", "(active control only) the controller's offset of each source voltage, "
+                   "after the voltage limit"),
+    "P_control": ("(nt,)", "W", "(active control only) the controller's share of the power, "
+                  "sum of du_control * i_source"),
+    "loop_states": ("(nt,2 n_s)", "A s, V", "(current regulation only) the choppers' loop states: the "
+                    "integral of the current error per source, then the filter voltage per source"),
 }
 
 _OSC = True     # an oscillation measure (about the slowly varying mean)
@@ -98,7 +110,16 @@ SUMMARY_FIELDS = {
                     "(loss / regain of stability while braking) and the mode by its shape (corner yaw, "
                     "symmetric yaw, longitudinal, lateral)", _NO),
     "stability_verdict": ("", "one line: linearly stable or where stability is lost and regained (mode), "
-                          "and whether and where the simulated vibration grows, peaks and decays", _NO),
+                          "and whether and where the simulated vibration grows, peaks and decays (open loop: "
+                          "without the scenario's [control])", _NO),
+    "supply": ("V, A, W", "the supply side over the analysis window without its first 0.2 s (the initial "
+               "kick): wiring, regulation, sources, peak and RMS of each source voltage, peak source current, "
+               "mean / peak / RMS of the electric power P_supply, the voltage limit", _NO),
+    "control": ("V, W, Wb/rad", "(null without [control]) active voltage control: strategy, form, inputs "
+                "(source voltages), gain k and the gain window k_min / k_max of the full model over the "
+                "design velocities, the reached share of the demand, closed-loop max Re lambda per design "
+                "velocity and a verdict; peak and RMS of the controller's voltage offsets per source and of "
+                "its power P_control (same window), whether the voltage limit was reached", _NO),
 }
 
 #: PNG files of a run -> what they show
@@ -113,6 +134,8 @@ PLOT_FILES = {
     "currents_fluxes.png": "branch currents i_14, i_23 and magnet fluxes over time",
     "spectrogram.png": "spectrogram of the left pad force (colour bar: power spectral density in dB)",
     "normal_forces.png": "normal force of every brake element, one panel per corner",
+    "supply.png": "source voltages (with the voltage limit), the controller's voltage offsets (active "
+                  "control) and the supply power over time, with the vehicle velocity",
 }
 
 CORNERS = """\
@@ -143,6 +166,8 @@ def csv_units() -> list[str]:
         "i_branch": "i_branch_<14|23>", "F_N": "F_N_<corner>_<element>",
         "F_R": "F_R_<corner>_<element>_<x|y>", "v_rel": "v_rel_<corner>_<element>_<x|y>",
         "gap": "gap_<corner>_<element>", "F_pad": "F_pad_<left|right>",
+        "u_source": "u_source_<source>", "i_source": "i_source_<source>", "du_control": "du_control_<source>",
+        "loop_states": "loop_states_<state>",
     }
     return [f"  {names.get(k, k):<32} [{u}]" for k, (_, u, _) in NPZ_FIELDS.items()]
 

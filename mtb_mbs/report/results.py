@@ -15,9 +15,9 @@ from mtb_mbs.output.atomic import atomic_write_bytes, atomic_write_text  # noqa:
 from mtb_mbs.report.signals import dominant_frequency, envelope, moving_max, moving_mean  # noqa: F401
 
 NPZ_KEYS = ("t", "v_v", "q", "qd", "phi", "i_branch", "F_N", "F_R", "v_rel", "gap", "F_pad", "F_brake",
-            "P_mech", "E_mech")
-# written when present: the supply side (report.supply) and a current-regulated supply's loop states
-NPZ_OPTIONAL = ("u_source", "i_source", "P_supply", "du_control", "P_control", "loop_states")
+            "P_mech", "E_mech", "u_source", "i_source", "P_supply")
+# written when present: active control's offsets and power, a current-regulated supply's loop states
+NPZ_OPTIONAL = ("du_control", "P_control", "loop_states")
 
 
 def _keys(rows: dict) -> tuple:
