@@ -193,10 +193,12 @@ def fig_control(res, out):
         a.set_xscale("log")
         a.set_ylim(-4.0, 4.0)
         a.set_xlabel("v_v [km/h]")
-        a.set_title(f"full model, {key} (lateral friction damps the mode strongly below 5 km/h)")
+        a.set_title(f"full model, {key}", fontsize=10)
         a.grid(True)
     ax[0].set_ylabel("Re λ [1/s]")
     ax[0].legend(fontsize=7)
+    fig.suptitle("closed-loop stability 150 → 0.5 km/h (below 5 km/h lateral friction damps the corner yaw "
+                 "far below the axis)", fontsize=9)
     fig.tight_layout()
     fig.savefig(out / "control_full.png", dpi=110)
     plt.close(fig)
