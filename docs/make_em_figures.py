@@ -233,12 +233,12 @@ def braking(out, out_json):
         t, v = r.rows["t"], r.rows["v_v"] / KMH
         sel = (t < 22.0)
         env = np.max([envelope(t[sel], r.rows["q"][sel, k, 2], 0.2)[1] for k in range(4)], axis=0)
-        ax[0].semilogy(v[sel], env, c, label=f"{name}: max {1e3 * s['max_corner_yaw_amplitude_rad']:.3g} mrad")
+        ax[0].semilogy(v[sel], env, c, label=f"{name}: max {1e3 * s['corner_yaw_max_oscillation_amplitude_rad']:.3g} mrad")
         if "du_control" in r.rows:
             for j in range(4):
                 ax[1].plot(v[sel], r.rows["du_control"][sel, j], lw=0.5)
             ax[2].plot(v[sel], r.rows["P_control"][sel], "C3", lw=0.5)
-        res_all[name] = {k: s[k] for k in ("max_corner_yaw_amplitude_rad", "vibrations_grow", "stability_verdict",
+        res_all[name] = {k: s[k] for k in ("corner_yaw_max_oscillation_amplitude_rad", "vibrations_grow", "stability_verdict",
                                            "vibration_onset_velocity_kmh", "vibration_peak_velocity_kmh")}
         res_all[name]["control"] = s.get("control")
         res_all[name]["supply"] = s.get("supply")

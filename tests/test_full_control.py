@@ -286,7 +286,7 @@ def test_closed_loop_critical_braking_suppresses_the_vibration(tmp_path):
     assert ctl["strategy"] == "anti-phase" and ctl["closed_loop_stable"]
     assert ctl["gain_Wb_per_rad"] == pytest.approx(1.05 * ctl["k_min_Wb_per_rad"])
     assert not s["vibrations_grow"]
-    assert s["max_corner_yaw_amplitude_rad"] < 3 * s["corner_yaw_floor_amplitude_rad"] < 2e-4
+    assert s["corner_yaw_max_oscillation_amplitude_rad"] < 3 * s["corner_yaw_floor_amplitude_rad"] < 2e-4
     assert 0 < max(ctl["control_voltage_peak_V"]) < 0.05 * ctl["voltage_limit_V"]
     assert not ctl["voltage_limit_reached"]
     assert 0 < ctl["control_power_rms_W"] < 0.01 * s["supply"]["power_mean_W"]

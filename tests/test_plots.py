@@ -27,7 +27,9 @@ def _rows(with_oscillation=True):
     F0 = 9e3 + 500.0 * t
     F_pad = np.stack([F0 + 1e7 * (osc + shut), F0 - 1e7 * (osc + shut)], axis=1)
     return {"t": t, "v_v": v, "q": q, "F_pad": F_pad, "i_branch": np.full((nt, 2), 7.9),
-            "phi": np.full((nt, 4), 0.02), "F_N": np.full((nt, 4, 5), 16e3)}
+            "phi": np.full((nt, 4), 0.02), "F_N": np.full((nt, 4, 5), 16e3),
+            "u_source": np.full((nt, 2), 110.0), "i_source": np.full((nt, 2), 7.9),
+            "P_supply": np.full(nt, 2 * 110.0 * 7.9)}
 
 
 SUMMARY = {"scenario": {"name": "synthetic_braking",
@@ -36,7 +38,9 @@ SUMMARY = {"scenario": {"name": "synthetic_braking",
            "analysis_window_s": [0.0, T_WIN], "frame_mode_hz": F_MODE,
            "corner_yaw_dominant_frequency_hz": F_MODE, "pad_force_dominant_frequency_hz": F_MODE,
            "vibration_onset_velocity_kmh": 33.0, "vibration_peak_velocity_kmh": None,
-           "hopf_points": [{"v_kmh": 34.2, "freq_hz": 28.0, "kind": "loss", "mode": "corner yaw"}]}
+           "hopf_points": [{"v_kmh": 34.2, "freq_hz": 28.0, "kind": "loss", "mode": "corner yaw"}],
+           "supply": {"wiring": "series_branches", "regulation": "voltage", "sources": ["14", "23"],
+                      "voltage_limit_V": 220.0}, "control": None}
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +93,7 @@ def test_a_still_window_is_not_scaled_to_the_shutdown(tmp_path):
 
 def test_every_plot_names_the_scenario_and_every_override(plots):
     assert set(plots) == {"corner_yaw.png", "velocity.png", "brake_forces.png", "currents_fluxes.png",
-                          "spectrogram.png", "normal_forces.png"}
+                          "spectrogram.png", "normal_forces.png", "supply.png"}
     for name, m in plots.items():
         assert m["footer"] == ("scenario synthetic_braking; overrides: friction.lateral = false, "
                                "damping.modal_damping_ratio = 0.002"), name
@@ -164,3 +168,21 @@ def test_stability_plots_name_scenario_overrides_and_options(tmp_path, capsys):
                                "options: --no-lateral-friction")
     freq = read_plot_meta(out / "stability_corner.png")["axes"][1]
     assert freq["ylabel"].endswith("[Hz]") and freq["y_offset_allowed"] is False
+
+
+def test_supply_plot_shows_the_controller_and_the_voltage_limit(tmp_path):
+    """With active control supply.png gains the panel of the controller's voltage offsets, and the source
+    voltages' panel is scaled so that the voltage limit is visible (the headroom the controller has)."""
+    rows = _rows()
+    nt = rows["t"].size
+    du = 0.5 * np.sin(2 * np.pi * F_MODE * rows["t"])
+    rows.update(u_source=np.stack([110.0 + du, 110.0 - du], axis=1), du_control=np.stack([du, -du], axis=1),
+                P_control=np.zeros(nt))
+    summary = dict(SUMMARY, control={"strategy": "anti-phase", "form": "model", "gain_Wb_per_rad": 0.34,
+                                     "control_voltage_peak_V": [0.5, 0.5], "control_power_rms_W": 1.0})
+    files = write_plots(tmp_path, rows, summary)
+    m = read_plot_meta(next(p for p in files if p.name == "supply.png"))
+    labels = [a["ylabel"] for a in m["axes"]]
+    assert labels[:3] == ["source voltage [V]", "control offset Δu [V]", "power [kW]"]
+    assert m["axes"][0]["ylim"][1] >= 220.0 and m["axes"][0]["ylim"][0] <= -220.0
+    assert "anti-phase" in m["axes"][0]["title"] and m["footer"].startswith("scenario synthetic_braking")

@@ -6,7 +6,8 @@
 * ``brake_forces.png``: pad forces F_Bx, coil current, velocity; their
   oscillation about the mean with its envelope;
 * ``currents_fluxes.png``, ``velocity.png``, ``normal_forces.png``;
-* ``spectrogram.png``: left pad force, with a colour bar (PSD in dB).
+* ``spectrogram.png``: left pad force, with a colour bar (PSD in dB);
+* ``supply.png``: source voltages, the controller's offsets (active control) and the supply power.
 
 Every vibration panel (oscillation about the slowly varying mean,
 :func:`mtb_mbs.report.signals.envelope`) is scaled to the largest oscillation
@@ -357,4 +358,54 @@ def write_plots(outdir: str | Path, rows: dict, summary: dict) -> list[Path]:
     for a in axs[:, 0]:
         a.set_ylabel("F_N [kN]")
     save(fig, "normal_forces.png")
+
+    if "u_source" in rows:
+        save(*_supply_figure(plt, t, rows, summary))
     return out
+
+
+def _supply_figure(plt, t, rows: dict, summary: dict):
+    """supply.png: source voltages (and the limit), the controller's offsets (active control), the supply
+    power over time, with the vehicle velocity on a second axis (summary blocks of report.supply)."""
+    sup = summary.get("supply") or {}
+    u = np.asarray(rows["u_source"])
+    names = sup.get("sources") or [str(j + 1) for j in range(u.shape[1])]
+    ctl = summary.get("control")
+    n = 3 if ctl else 2
+    fig, ax = plt.subplots(n, 1, figsize=(9, 2.4 * n + 0.9), sharex=True)
+    for j, nm in enumerate(names):
+        ax[0].plot(t, u[:, j], lw=0.8, label=f"u_{nm}")
+    lim = sup.get("voltage_limit_V")
+    if lim and (ctl or sup.get("regulation") == "current"):
+        for sgn in (1, -1):
+            ax[0].axhline(sgn * lim, color="r", lw=0.8, ls="--")
+        ax[0].text(t[0], lim, " voltage limit", color="r", va="bottom", fontsize=8)
+    ax[0].set_ylabel("source voltage [V]")
+    ax[0].legend(fontsize=7, ncol=4, loc="lower left")
+    ax[0].grid(True)
+    a2 = ax[0].twinx()
+    a2.plot(t, np.asarray(rows["v_v"]) * 3.6, "k:", lw=0.8)
+    a2.set_ylabel("v_v [km/h]")
+    k = 1
+    if ctl:
+        du = np.asarray(rows["du_control"])
+        for j, nm in enumerate(names):
+            ax[1].plot(t, du[:, j], lw=0.6, label=f"Δu_{nm}")
+        ax[1].set_ylabel("control offset Δu [V]")
+        ax[1].legend(fontsize=7, ncol=4, loc="lower left")
+        ax[1].grid(True)
+        k = 2
+    ax[k].plot(t, np.asarray(rows["P_supply"]) / 1e3, "b", lw=0.8, label="P_supply = Σ u_s I_s")
+    if ctl:
+        ax[k].plot(t, np.asarray(rows["P_control"]) / 1e3, "r", lw=0.6, label="P_control = Σ Δu_s I_s")
+    ax[k].set_ylabel("power [kW]")
+    ax[k].set_xlabel("t [s]")
+    ax[k].legend(fontsize=7, loc="lower left")
+    ax[k].grid(True)
+    head = f"supply {sup.get('wiring')}, {sup.get('regulation')}"
+    if ctl:
+        head += (f"; control {ctl['strategy']} ({ctl['form']}), k = {ctl['gain_Wb_per_rad']:.3g} Wb/rad, "
+                 f"peak |Δu| {max(ctl['control_voltage_peak_V']):.3g} V, RMS P_control "
+                 f"{ctl['control_power_rms_W']:.3g} W")
+    ax[0].set_title(textwrap.fill(head, 120), fontsize=8)
+    return fig, "supply.png"

@@ -250,15 +250,21 @@ _NPZ_BYTES, _CSV_BYTES = 8, 16
 _PLOT_BYTES, _ANIMATION_BYTES = 1_000_000, 6_000_000
 
 
-def values_per_row(n_e: int) -> int:
-    """Scalars per output row in timeseries.npz (NPZ_KEYS; n_e brake elements per magnet)."""
-    return 37 + 24 * int(n_e)
+def values_per_row(n_e: int, n_sources: int = 2, control: bool = False, current: bool = False) -> int:
+    """Scalars per output row in timeseries.npz (NPZ_KEYS and the optional keys; n_e brake elements per
+    magnet, n_sources sources of the wiring; up to four branch currents, counted as four)."""
+    n_s = int(n_sources)
+    return 39 + 24 * int(n_e) + 2 * n_s + 1 + (n_s + 1 if control else 0) + (2 * n_s if current else 0)
 
 
 def estimate_result_bytes(scenario, *, csv: bool = True, plots: bool = True, animation: bool = True) -> int:
     """Upper estimate of the size of a run's results directory (for the pre-flight and the budget)."""
     n_out = int(scenario.manoeuvre.duration_s * scenario.solver.output_rate_hz) + 1
-    per_row = values_per_row(scenario.params.elements.n_e) * (_NPZ_BYTES + (_CSV_BYTES if csv else 0))
+    from electromagnetics.circuit import n_sources
+
+    sup = scenario.params.supply
+    per_row = values_per_row(scenario.params.elements.n_e, n_sources(sup), control=scenario.control.active,
+                             current=sup.regulation == "current") * (_NPZ_BYTES + (_CSV_BYTES if csv else 0))
     return n_out * per_row + (_PLOT_BYTES if plots else 0) + (_ANIMATION_BYTES if animation else 0) + 100_000
 
 
@@ -290,10 +296,6 @@ def write_results(outdir: str | Path, res, *, plots: bool = True, csv: bool = Tr
 
             bar.set_postfix_str("plots")
             write_plots(outdir, rows, summary)
-            from mtb_mbs.report.supply import write_supply_plot
-
-            ov = res.scenario.params_overrides
-            write_supply_plot(outdir, rows, summary, res.scenario.name + (f" {ov}" if ov else ""))
             bar.update()
     write_readme(outdir, summary)
     return summary
