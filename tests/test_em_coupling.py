@@ -24,8 +24,11 @@ CONSTANT_MU = {"friction.characteristic": "custom",
                "friction.custom": {"law": "stribeck", "mu_s": MU, "mu_k": MU, "v_s_kmh": 10.0, "exponent": 2.0}}
 
 
-def _mode(G, v_kmh=10.0):
-    fs = FullSystem(load_params(overrides=dict(CONSTANT_MU, **{"magnet.G_S": G})))
+def _mode(G, v_kmh=10.0, wiring="series_branches"):
+    ov = {"magnet.G_S": G}
+    if wiring == "individual":        # the reference coil current 7.86 A: 110 V / 14 Ω x (6.5 + 0.5) Ω
+        ov.update({"supply.wiring": "individual", "supply.u_B_V": 55.0})
+    fs = FullSystem(load_params(overrides=dict(CONSTANT_MU, **ov)))
     v = v_kmh * KMH
     x0 = fs.steady_state(v)
     A = fs.jacobian(x0, v)
@@ -61,19 +64,12 @@ def test_em_coupling_energy_equals_the_two_magnet_branch_closed_form(G):
     assert share == pytest.approx(E / -en.terms["structural_damping"], rel=0.01)
 
 
-@pytest.mark.parametrize("G", [50.0, 150.0, 500.0])
-def test_mode_flux_is_the_series_branch_differential_response(G):
-    """One current for both coils of a branch {a, b}, held by the coils at 28 Hz (ωτ ≈ 80): δφ_a + δφ_b = 0,
-    and the antiphase flux is left to the eddy currents, G δφ̇_a + R_eff δφ_a = −φ0 δR_a (and the same for b),
-    so (by hand) φ̂_a = −φ̂_b = −φ0 (δR̂_a − δR̂_b) / (2 (R_eff + iωG)): it lags the reluctance modulation by
-    atan(ωG/R_eff). With δR̂_k = (∂R_eff/∂α)_k α̂_k (∂R_eff/∂α from the quasi-steady lateral offsets of the
-    endpieces — the intermediate elements ride aligned — and α̂_k of the full model's mode) the amplitude ratio
-    and phase of every magnet match the full model's mode within 3 % and 2°."""
-    fs, v, x0, A, e = _mode(G)
-    w = float(e.eigvals[e.crit].imag)
-    ratio, phase, D = fc.mode_flux(fs, A, v, x0)
+def _reluctance_modulation(fs, A, v, x0, e):
+    """Per magnet: the mode's α_k (complex), ∂R_eff/∂α_k from the quasi-steady lateral offsets of the
+    endpieces (the intermediate elements ride aligned) and R_eff at the steady state."""
     xh = e.eigvecs[:, e.crit]
-    alpha = D @ xh[:12]                                     # the mode's α_k (complex)
+    ratio, phase, D = fc.mode_flux(fs, A, v, x0)
+    alpha = D @ xh[:12]
     core = fs.core
     cs = core.contacts
     q0 = x0[:12].reshape(4, 3)
@@ -92,6 +88,20 @@ def test_mode_flux_is_the_series_branch_differential_response(G):
         s = -np.sign(piv[k, 1] - cs.eta_m.mean())
         dR[k] = s * (R_eff(h) - R_eff(-h)) / (2 * h)
         R0[k] = R_eff(0.0)
+    return ratio, phase, alpha, dR, R0
+
+
+@pytest.mark.parametrize("G", [50.0, 150.0, 500.0])
+def test_mode_flux_is_the_series_branch_differential_response(G):
+    """One current for both coils of a branch {a, b}, held by the coils at 28 Hz (ωτ ≈ 80): δφ_a + δφ_b = 0,
+    and the antiphase flux is left to the eddy currents, G δφ̇_a + R_eff δφ_a = −φ0 δR_a (and the same for b),
+    so (by hand) φ̂_a = −φ̂_b = −φ0 (δR̂_a − δR̂_b) / (2 (R_eff + iωG)): it lags the reluctance modulation by
+    atan(ωG/R_eff). With δR̂_k = (∂R_eff/∂α)_k α̂_k (∂R_eff/∂α from the quasi-steady lateral offsets of the
+    endpieces — the intermediate elements ride aligned — and α̂_k of the full model's mode) the amplitude ratio
+    and phase of every magnet match the full model's mode within 3 % and 2°."""
+    fs, v, x0, A, e = _mode(G)
+    w = float(e.eigvals[e.crit].imag)
+    ratio, phase, alpha, dR, R0 = _reluctance_modulation(fs, A, v, x0, e)
     for a, b in ((0, 3), (1, 2)):
         dRhat = 0.5 * (dR[a] * alpha[a] - dR[b] * alpha[b])
         for k, sgn in ((a, 1.0), (b, -1.0)):
@@ -99,3 +109,24 @@ def test_mode_flux_is_the_series_branch_differential_response(G):
             assert ratio[k] == pytest.approx(abs(phi_hat / alpha[k]), rel=0.03)
             ph = np.degrees(np.angle(phi_hat / (1j * w * alpha[k])))         # relative to α̇ = iω α
             assert abs((phase[k] - ph + 180) % 360 - 180) < 2.0
+
+
+@pytest.mark.parametrize("G", [50.0, 150.0, 500.0])
+def test_a_voltage_fed_coil_per_magnet_locks_the_mode_flux(G):
+    """A supply per magnet (voltage-fed, u = (R_c + R_w) i + N φ̇ per coil): the coil's induced current acts
+    like an eddy-current conductance N²/(R_c + R_w) ≈ 1.5·10⁴ S in parallel with G, so (by hand)
+    φ̂_k = −φ0 δR̂_k / (R_eff + λ (G + N²/(R_c + R_w))) per magnet (λ = σ + iω of the mode): ≈ 60× less flux than with series
+    branches at G = 150 S, nearly 90° behind the gap modulation (in phase with the motion, no work: the
+    wiring removes the EM coupling). Amplitude ratio and phase of every magnet within 3 % and 2°."""
+    fs, v, x0, A, e = _mode(G, wiring="individual")
+    lam = complex(e.eigvals[e.crit])        # the eigenvector's own rate (σ ≈ +2 1/s matters this close to 90°)
+    w = lam.imag
+    p = fs.params
+    G_coil = p.magnet.turns ** 2 / (p.supply.coil_resistances[0] + p.supply.R_w_ohm)
+    assert 1e4 < G_coil < 2e4
+    ratio, phase, alpha, dR, R0 = _reluctance_modulation(fs, A, v, x0, e)
+    for k in range(4):
+        phi_hat = -x0[24 + k] * dR[k] * alpha[k] / (R0[k] + lam * (G + G_coil))
+        assert ratio[k] == pytest.approx(abs(phi_hat / alpha[k]), rel=0.03)
+        ph = np.degrees(np.angle(phi_hat / (1j * w * alpha[k])))
+        assert abs((phase[k] - ph + 180) % 360 - 180) < 2.0

@@ -385,7 +385,7 @@ def test_cli_table_json_and_exit_code(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("name", ["beam_stiffness", "segmentation", "friction", "eddy_currents",
-                                  "friction_scatter"])
+                                  "friction_scatter", "em_design", "em_coupling_alone"])
 def test_shipped_studies_validate(name):
     st = S.load_study(ROOT / "studies" / f"{name}.toml")
     assert len(st.variants) >= 3

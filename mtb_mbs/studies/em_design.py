@@ -71,25 +71,18 @@ def frame_mode_measures(params, v_kmh: float) -> dict:
 
 
 def full_hopf(params, v_kmh) -> dict:
-    """Re λ of the corner-yaw mode (tracked by shape) over the velocities v_kmh (descending) and its sign
-    changes (linear interpolation): {"v_kmh", "re_per_s", "hopf_kmh" [(v, "loss"|"regain")], "max_re_per_s"}."""
+    """Re λ of the corner-yaw mode (tracked by shape, ``studies.runner.corner_yaw_track``) over the
+    velocities v_kmh (descending) and its sign changes (the study engine's linear interpolation):
+    {"v_kmh", "re_per_s", "hopf_kmh" [(v, "loss"|"regain")], "max_re_per_s"}."""
     from mtb_mbs.mbs.full_system import FullSystem
-    from mtb_mbs.stability.eigen import eigen_of_jacobian
+    from mtb_mbs.stability import velocity_sweep
+    from mtb_mbs.studies.runner import _interp_hopf, corner_yaw_track
 
     fs = FullSystem(params)
     v_kmh = np.asarray(v_kmh, float)
-    re, x = [], None
-    for vk in v_kmh:
-        v = vk * KMH
-        x = fs.steady_state(v, x)
-        e = fs.mode_eigen(eigen_of_jacobian(fs.jacobian(x, v), v, x))
-        re.append(np.nan if e is None else float(e.eigvals[e.crit].real))
-    re = np.array(re)
-    hopf = []
-    for j in range(len(re) - 1):
-        a, b = re[j], re[j + 1]
-        if np.isfinite(a) and np.isfinite(b) and np.sign(a) != np.sign(b):
-            vh = v_kmh[j] + (v_kmh[j + 1] - v_kmh[j]) * a / (a - b)
-            hopf.append((float(vh), "loss" if b > 0 else "regain"))
+    v = v_kmh * KMH
+    sw = velocity_sweep(fs, v)
+    re, fr = corner_yaw_track(fs, v, sw.x0)
+    hopf = [(h["v_kmh"], h["kind"]) for h in _interp_hopf(v_kmh, re, fr)]
     return {"v_kmh": v_kmh.tolist(), "re_per_s": re.tolist(), "hopf_kmh": hopf,
             "max_re_per_s": float(np.nanmax(re))}
