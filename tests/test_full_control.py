@@ -118,6 +118,37 @@ def test_only_anti_phase_keeps_every_velocity_stable(extra):
     assert max(np.linalg.eigvals(fc.with_gain(d, 0.9 * k_min).A_cl).real.max() for d in ds) > 0
 
 
+def test_without_lateral_friction_the_full_frame_is_damped_except_a_slow_lateral_drift():
+    """The corner model without lateral friction at ζ = 1 % cannot be stabilized by anti-phase control over
+    the whole range (tests/test_stability_cli_control.py); the full model (supply per magnet) can: its
+    corner-yaw mode (tracked by shape) is stable at every velocity 150 -> 0.5 km/h from some k_min on. What remains is the lateral mode (8.35 Hz), nearly undamped without lateral friction (open loop
+    Re λ ≈ −1.3e-3 1/s at 0.5 km/h), which the law's coupling tips to a growth time above 10³ s near
+    standstill — irrelevant within a braking, but it is why the strict gain window reports no gain."""
+    fs = system("individual", (("friction.lateral", False),))
+    ds = sweep_designs("individual", (("friction.lateral", False),))
+
+    def corner_yaw_worst(k):
+        out = -np.inf
+        for d in ds:
+            A_cl = fc.with_gain(d, k).A_cl
+            e = fs.mode_eigen(eigen_of_jacobian(A_cl, d.v_v, d.x0))
+            # no oscillatory eigenvector like the mode any more (strong gains): count every eigenvalue
+            out = max(out, np.linalg.eigvals(A_cl).real.max() if e is None else e.eigvals[e.crit].real)
+        return out
+
+    assert corner_yaw_worst(0.0) > 3.0
+    from mtb_mbs.stability.control import stable_gain_window
+
+    k_min, k_max = stable_gain_window(corner_yaw_worst, k_lo=1e-2, k_hi=10.0, n_grid=31)
+    assert 0.1 < k_min < 3.0
+    with pytest.raises(ControlError, match="no anti-phase gain"):
+        fc.gain_window(fs, ds=ds)
+    for d in ds:
+        e = eigen_of_jacobian(fc.with_gain(d, 2 * k_min).A_cl, d.v_v, d.x0)
+        for i in np.flatnonzero(e.eigvals.real > 0):
+            assert fs.mode_name_of(e.eigvecs[:, i]) == "lateral" and e.eigvals[i].real < 1e-3
+
+
 def test_harmonic_form_diverges_statically_through_the_pads():
     """Eq. 8 taken literally (harmonic substitution Δq̈ = −ω²Δq, position feedback −kω D_m Δq): a static
     displacement raises the flux and hence the friction force that caused it — a real eigenvalue crosses
