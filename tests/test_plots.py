@@ -183,6 +183,6 @@ def test_supply_plot_shows_the_controller_and_the_voltage_limit(tmp_path):
     files = write_plots(tmp_path, rows, summary)
     m = read_plot_meta(next(p for p in files if p.name == "supply.png"))
     labels = [a["ylabel"] for a in m["axes"]]
-    assert labels[:3] == ["source voltage [V]", "control offset Δu [V]", "power [kW]"]
+    assert labels[:3] == ["source voltage [V]", "control offset Δu [V]", "P_supply [kW]"] and "P_control [W]" in labels
     assert m["axes"][0]["ylim"][1] >= 220.0 and m["axes"][0]["ylim"][0] <= -220.0
     assert "anti-phase" in m["axes"][0]["title"] and m["footer"].startswith("scenario synthetic_braking")

@@ -391,17 +391,27 @@ def _supply_figure(plt, t, rows: dict, summary: dict):
         du = np.asarray(rows["du_control"])
         for j, nm in enumerate(names):
             ax[1].plot(t, du[:, j], lw=0.6, label=f"Δu_{nm}")
+        lim_du = window_limit(du, analysis_mask(t, summary))   # not the initial kick's answer
+        ax[1].set_ylim(-lim_du, lim_du)
+        ax[1].set_title("controller's voltage offsets (range: analysis window, shaded)", fontsize=8)
+        _shade_window(ax[1], summary, t)
         ax[1].set_ylabel("control offset Δu [V]")
         ax[1].legend(fontsize=7, ncol=4, loc="lower left")
         ax[1].grid(True)
         k = 2
     ax[k].plot(t, np.asarray(rows["P_supply"]) / 1e3, "b", lw=0.8, label="P_supply = Σ u_s I_s")
-    if ctl:
-        ax[k].plot(t, np.asarray(rows["P_control"]) / 1e3, "r", lw=0.6, label="P_control = Σ Δu_s I_s")
-    ax[k].set_ylabel("power [kW]")
+    ax[k].set_ylabel("P_supply [kW]")
     ax[k].set_xlabel("t [s]")
     ax[k].legend(fontsize=7, loc="lower left")
     ax[k].grid(True)
+    if ctl:                   # watts against the coils' kilowatts: its own axis, scaled to the window
+        pc = np.asarray(rows["P_control"])
+        a3 = ax[k].twinx()
+        a3.plot(t, pc, "r", lw=0.6, label="P_control = Σ Δu_s I_s")
+        lim_pc = window_limit(pc, analysis_mask(t, summary))
+        a3.set_ylim(-lim_pc, lim_pc)
+        a3.set_ylabel("P_control [W]", color="r")
+        a3.legend(fontsize=7, loc="lower right")
     head = f"supply {sup.get('wiring')}, {sup.get('regulation')}"
     if ctl:
         head += (f"; control {ctl['strategy']} ({ctl['form']}), k = {ctl['gain_Wb_per_rad']:.3g} Wb/rad, "
