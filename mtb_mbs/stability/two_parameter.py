@@ -32,6 +32,7 @@ from scipy.optimize import minimize_scalar
 from mtb_mbs.stability.continuation import ContinuationError, ContinuationOptions
 from mtb_mbs.stability.eigen import eigen_of_jacobian
 from mtb_mbs.stability.jacobian import system_jacobian
+from mtb_mbs.stability import zero_set as zs
 from mtb_mbs.stability.steady import steady_state
 
 KMH = 1.0 / 3.6  # m/s per km/h
@@ -203,110 +204,47 @@ def continue_hopf_curve(model_factory: Callable, p_name_or_setter, p_start: floa
         return cache[k]
 
     def evaluate(z, guess):
-        """(g, freq, x0) at scaled z = (v/vs, p/ps)."""
+        """(g, (freq, x0)) at scaled z = (v/vs, p/ps); guess: a previous (freq, x0) or None."""
         v, p = z * scale
         if not (v > 0 and np.isfinite(p)):
-            raise _Fail()
+            raise zs.Fail()
         try:
             # a predictor or Newton iterate may leave the parameter's allowed range (e.g. δ_μ < 0
             # beyond a fold near p = 0): a failed point, so the step is shortened, not an abort
             m = model_at(p)
-            x0 = np.asarray(steady_state(m, v, guess), float)
+            x0 = np.asarray(steady_state(m, v, None if guess is None else guess[1]), float)
             e = eigen_of_jacobian(system_jacobian(m, x0, v), v, x0)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError):
-            raise _Fail() from None
+            raise zs.Fail() from None
         if e.crit is None:
-            raise _Fail()
-        return e.crit_real, e.crit_freq_hz, x0
-
-    def grad(z, guess):
-        gr = np.empty(2)
-        for j in range(2):
-            dz = np.zeros(2); dz[j] = fd_step
-            gr[j] = (evaluate(z + dz, guess)[0] - evaluate(z - dz, guess)[0]) / (2 * fd_step)
-        if not np.all(np.isfinite(gr)) or not np.any(gr):
-            raise _Fail()
-        return gr
-
-    def tangent(gr, ref):
-        t = np.array([-gr[1], gr[0]]) / np.hypot(*gr)
-        return t if t @ ref >= 0 else -t
-
-    def solve_1d(z, j, guess, max_iter=30):
-        """Newton in coordinate j of z (other fixed) for g = 0."""
-        z = np.array(z, float)
-        g, fr, x0 = evaluate(z, guess)
-        for _ in range(max_iter):
-            dz = np.zeros(2); dz[j] = fd_step
-            gj = (evaluate(z + dz, x0)[0] - evaluate(z - dz, x0)[0]) / (2 * fd_step)
-            if not (np.isfinite(gj) and gj != 0):
-                raise _Fail()
-            z[j] += -g / gj
-            g, fr, x0 = evaluate(z, x0)
-            if abs(g) < g_tol:
-                return z, g, fr, x0
-        raise _Fail()
+            raise zs.Fail()
+        return e.crit_real, (e.crit_freq_hz, x0)
 
     # -- start: Hopf point at p_start nearest to the velocity guess --------------
     model_at(p_start)     # a bad parameter key or value at the start is the user's error: raised as is
     z0 = np.array([v_guess_kmh * KMH / vs, p_start / ps])
     try:
-        z0, g0, f0, x00 = solve_1d(z0, 0, None)
-    except _Fail:
+        st = zs.solve_1d(evaluate, z0, 0, None, g_tol, fd_step)
+        start = zs.ZeroPoint(st.z, st.g, st.data, zs.gradient(evaluate, st.z, st.data, fd_step))
+    except zs.Fail:
         raise HopfCurveError(f"no Hopf point found near v_guess_kmh = {v_guess_kmh} at "
                              f"{name} = {p_start} (Newton on Re λ_crit failed)") from None
-    start = _Pt(z0, g0, f0, x00, grad(z0, x00))
+
+    def inside(z):
+        v, p = z * scale
+        if not (v_lo < v < v_hi):
+            return "velocity bound"
+        if not (o.p_min < p < o.p_max):
+            return "parameter bound"
+        return None
 
     def run(sign):
-        t0 = tangent(start.grad, np.array([0.0, 1.0]))
+        t0 = zs.tangent(start.grad, np.array([0.0, 1.0]))
         if abs(t0[1]) < 1e-12:
-            t0 = tangent(start.grad, np.array([-1.0, 0.0]))
-        pts, tau, ds = [start], sign * t0, o.ds
-        reason = "max_steps"
-        for _ in range(int(o.max_steps)):
-            cur = pts[-1]
-            new = None
-            while ds >= o.ds_min:
-                try:
-                    new, it = _correct(cur, tau, ds)
-                    break
-                except _Fail:
-                    ds *= 0.5
-            if new is None:
-                reason = "ds < ds_min"
-                break
-            v, p = new.z * scale
-            if not (v_lo < v < v_hi):
-                reason = "velocity bound"
-                break
-            if not (o.p_min < p < o.p_max):
-                reason = "parameter bound"
-                break
-            if sign > 0 and len(pts) > 2 and _passes(cur.z, new.z, start.z):
-                reason = "closed curve"     # the step reaches the start point again
-                break
-            pts.append(new)
-            tau = tangent(new.grad, tau)
-            if it <= 3:
-                ds = min(1.5 * ds, o.ds_max)
-        return pts, reason
-
-    def _correct(cur, tau, ds):
-        z_pred = cur.z + ds * tau
-        z = z_pred.copy()
-        gr = cur.grad
-        guess = cur.x0
-        g, fr, x0 = evaluate(z, guess)
-        for it in range(1, int(o.max_newton_iter) + 1):
-            A = np.array([gr, tau])
-            dz = np.linalg.solve(A, -np.array([g, tau @ (z - z_pred)]))
-            z = z + dz
-            g, fr, x0 = evaluate(z, x0)
-            if abs(g) < g_tol:
-                return _Pt(z, g, fr, x0, grad(z, x0)), it
-            if it >= 2:
-                gr = grad(z, x0)      # chord -> Newton after the first iterates
-        raise _Fail()
+            t0 = zs.tangent(start.grad, np.array([-1.0, 0.0]))
+        return zs.follow(evaluate, start, sign * t0, ds=o.ds, ds_min=o.ds_min, ds_max=o.ds_max,
+                         max_steps=o.max_steps, max_newton_iter=o.max_newton_iter, g_tol=g_tol,
+                         fd_step=fd_step, inside=inside, closed_check=sign > 0)
 
     fw, r_fw = run(+1.0) if direction in ("both", "forward") else ([start], "")
     closed = r_fw == "closed curve"
@@ -318,69 +256,36 @@ def continue_hopf_curve(model_factory: Callable, p_name_or_setter, p_start: floa
     reason = "; ".join(f"{d}: {r}" for d, r in (("backward", r_bw), ("forward", r_fw)) if r)
     Z = np.array([q.z for q in pts])
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(Z, axis=0), axis=1))])
-    taus = np.array([tangent(q.grad, np.ones(2)) for q in pts])
-    # orient the tangents along the curve order (arclength increasing)
-    for i in range(len(pts)):
-        d = Z[min(i + 1, len(pts) - 1)] - Z[max(i - 1, 0)]
-        if taus[i] @ d < 0:
-            taus[i] = -taus[i]
 
     def p_star(v, p_guess, guess):
-        z, g, fr, x0 = solve_1d(np.array([v / vs, p_guess / ps]), 1, guess)
-        return z[1] * ps, fr
+        q = zs.solve_1d(evaluate, np.array([v / vs, p_guess / ps]), 1, guess, g_tol, fd_step)
+        return q.z[1] * ps, q.data[0]
 
     folds = []
-    for i in range(len(pts) - 1):
-        a, b = taus[i][1], taus[i + 1][1]
-        if a * b >= 0:
-            continue
-        kind = "max" if a > 0 else "min"
+    for i, kind in zs.fold_brackets(pts, 1):
         va, vb = sorted((Z[i][0] * vs, Z[i + 1][0] * vs))
         pad = 0.25 * (vb - va)
         pg = 0.5 * (Z[i][1] + Z[i + 1][1]) * ps
         sgn = -1.0 if kind == "max" else 1.0
-        guess = pts[i].x0
+        guess = pts[i].data
         try:
             res = minimize_scalar(lambda v: sgn * p_star(v, pg, guess)[0],
                                   bounds=(max(va - pad, v_lo), min(vb + pad, v_hi)),
                                   method="bounded", options={"xatol": 1e-6 * vs})
             pf, ff = p_star(res.x, pg, guess)
             folds.append(HopfFold(param=float(pf), v_v=float(res.x), freq_hz=float(ff), kind=kind))
-        except _Fail:
+        except zs.Fail:
             j = i if sgn * Z[i][1] < sgn * Z[i + 1][1] else i + 1
             folds.append(HopfFold(param=float(Z[j][1] * ps), v_v=float(Z[j][0] * vs),
-                                  freq_hz=float(pts[j].freq), kind=kind + " (unrefined)"))
+                                  freq_hz=float(pts[j].data[0]), kind=kind + " (unrefined)"))
 
     def solve_v(v0, p, guess):
-        z, *_ = solve_1d(np.array([v0 / vs, p / ps]), 0, guess)
-        return float(z[0] * vs)
+        q = zs.solve_1d(evaluate, np.array([v0 / vs, p / ps]), 0,
+                        None if guess is None else (np.nan, guess), g_tol, fd_step)
+        return float(q.z[0] * vs)
 
     return HopfCurve(param_name=name, p=Z[:, 1] * ps, v_v=Z[:, 0] * vs,
-                     freq_hz=np.array([q.freq for q in pts]),
+                     freq_hz=np.array([q.data[0] for q in pts]),
                      crit_real=np.array([q.g for q in pts]),
-                     states=np.array([q.x0 for q in pts]), arclength=s, folds=folds,
+                     states=np.array([q.data[1] for q in pts]), arclength=s, folds=folds,
                      stop_reason=reason, _solve_v=solve_v)
-
-
-def _passes(a, b, c) -> bool:
-    """Does the step a -> b reach c (projection within the step, offset
-    below a fifth of the step length)?"""
-    seg = b - a
-    L2 = float(seg @ seg)
-    if L2 == 0.0:
-        return False
-    t = float((c - a) @ seg) / L2
-    return 0.0 < t <= 1.0 and np.linalg.norm(a + t * seg - c) < 0.2 * np.sqrt(L2)
-
-
-class _Fail(Exception):
-    pass
-
-
-@dataclass
-class _Pt:
-    z: np.ndarray
-    g: float
-    freq: float
-    x0: np.ndarray
-    grad: np.ndarray
