@@ -214,6 +214,23 @@ class FullModel:
         B[24:] = mc.control_input_matrix(self.core)
         return B
 
+    def rhs_jacobian_batch(self, X, v_v: float, u_B: float):
+        """(ẋ (n, K), A = ∂ẋ/∂x (K, n, n), ∂ẋ/∂v_v (n, K)) at K states X (n, K), n = n_state,
+        exact (:meth:`rhs_and_jacobian` per state): the batch form the collocation of periodic
+        orbits evaluates at its Gauss points."""
+        n = self.n_state
+        X = np.asarray(X, dtype=float).reshape(n, -1)
+        K = X.shape[1]
+        F = np.empty((n, K))
+        A = np.empty((K, n, n))
+        Fv = np.empty((n, K))
+        for k in range(K):
+            f, J = self.rhs_and_jacobian(X[:, k], v_v, u_B)
+            F[:, k] = f
+            A[k] = J[:, :n]
+            Fv[:, k] = J[:, n]
+        return F, A, Fv
+
     def kernel_args(self, v0_m_s: float, dv_dt_m_s2: float, u_B: float, disturbance=None) -> tuple:
         """Arguments of the compiled :func:`full_fun` / :func:`full_jac` on a drive segment
         v_v(t) = v0 + (dv/dt)·t, u_B constant, with the scenario's disturbance (an active

@@ -103,6 +103,11 @@ class FullSystem:
         """A = ∂f/∂x (n, n), exact (n = 28, + the loop states of a current-regulated supply)."""
         return self.model.state_jacobian(x0, v_v, self.u_B0_V if u_B is None else u_B)
 
+    def rhs_jacobian_batch(self, X, v_v, u_B=None):
+        """(ẋ (n, K), ∂ẋ/∂x (K, n, n), ∂ẋ/∂v_v (n, K)) at K states X (n, K), exact: the
+        Jacobians the collocation of periodic orbits needs (``ContinuationProblem.velocity``)."""
+        return self.model.rhs_jacobian_batch(X, v_v, self.u_B0_V if u_B is None else u_B)
+
     def steady_state(self, v_v, x_guess=None):
         v = float(v_v)
         if not np.isfinite(v) or v <= 0.0:

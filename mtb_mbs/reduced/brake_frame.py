@@ -109,6 +109,41 @@ class BrakeFrameModel(SteadyStateCache):
         out = np.concatenate([X[4:8], acc, phidot.T], axis=0)
         return out.reshape(x.shape)
 
+    def rhs_jacobian_batch(self, X, v_v, u_B=None):
+        """(ẋ (12, K), A = ∂ẋ/∂x (K, 12, 12), ∂ẋ/∂v_v (12, K)) at K states X (12, K), exact:
+        per state ``model.core.rates_and_jacobian`` of the full circuit (columns q, q̇, φ, v_v,
+        u_B) mapped by q = T β, q̇ = T β̇:
+        ∂β̈/∂(β, β̇, φ, v) = I⁻¹ (Tᵀ Q_q T − δ⁻¹, Tᵀ Q_q̇ T − D, Tᵀ Q_φ, Tᵀ Q_v),
+        ∂φ̇/∂(β, β̇, φ, v) = (φ̇_q T, φ̇_q̇ T, φ̇_φ, φ̇_v)."""
+        X = np.asarray(X, dtype=float).reshape(12, -1)
+        K = X.shape[1]
+        u = self.u_B0_V if u_B is None else float(u_B)
+        T, Ii = self.T, self.I_inv
+        F = np.empty((12, K))
+        A = np.zeros((K, 12, 12))
+        Fv = np.zeros((12, K))
+        for k in range(K):
+            x = X[:, k]
+            Q, phidot, J = mc.rates_and_jacobian(self.core, (T @ x[0:4]).reshape(4, 3),
+                                                 (T @ x[4:8]).reshape(4, 3), x[8:12], float(v_v), u)
+            F[0:4, k] = x[4:8]
+            F[4:8, k] = Ii @ (T.T @ Q.reshape(12) - self.D @ x[4:8] - self.K @ x[0:4])
+            F[8:12, k] = phidot
+            A[k, 0:4, 4:8] = np.eye(4)
+            A[k, 4:8, 0:4] = Ii @ (T.T @ J[:12, 0:12] @ T - self.K)
+            A[k, 4:8, 4:8] = Ii @ (T.T @ J[:12, 12:24] @ T - self.D)
+            A[k, 4:8, 8:12] = Ii @ (T.T @ J[:12, 24:28])
+            A[k, 8:12, 0:4] = J[12:16, 0:12] @ T
+            A[k, 8:12, 4:8] = J[12:16, 12:24] @ T
+            A[k, 8:12, 8:12] = J[12:16, 24:28]
+            Fv[4:8, k] = Ii @ (T.T @ J[:12, 28])
+            Fv[8:12, k] = J[12:16, 28]
+        return F, A, Fv
+
+    def jacobian(self, x, v_v, u_B=None):
+        """A = ∂ẋ/∂x (12, 12) at one state, exact (:meth:`rhs_jacobian_batch`)."""
+        return self.rhs_jacobian_batch(np.asarray(x, dtype=float).reshape(12, 1), v_v, u_B)[1][0]
+
     def steady_state(self, v_v, x_guess=None):
         v = check_velocity(v_v)
         if x_guess is None:

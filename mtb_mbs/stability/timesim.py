@@ -95,3 +95,74 @@ def limit_cycle_stats(system, sim: SimResult, *, coord: int = 0,
         "stick_share": float(np.max(np.mean(stick, axis=0))),
         "min_slip_speed_m_s": float(np.min(np.abs(obs["v_slip"]))),
     }
+
+
+@dataclass
+class SweepResult:
+    """A simulation with the vehicle velocity ramped linearly, v_v(t) = v_start + a t."""
+    t: np.ndarray          # (nt,) s
+    v: np.ndarray          # (nt,) m/s
+    X: np.ndarray          # (nt, k)
+    accel_m_s2: float
+    method: str
+    nfev: int
+
+    @property
+    def v_kmh(self) -> np.ndarray:
+        return self.v * 3.6
+
+    def envelope(self, coord: int = 0, window_s: float = 0.1):
+        """(v at the window centres [m/s], half peak-to-peak of x[coord] in consecutive
+        windows of ``window_s``): the vibration amplitude along the sweep (a few periods
+        per window)."""
+        if not (np.isfinite(window_s) and window_s > 0):
+            raise ValueError(f"window_s = {window_s!r}: must be > 0")
+        edges = np.arange(self.t[0], self.t[-1] + 1e-12, window_s)
+        idx = np.searchsorted(self.t, edges)
+        vc, amp = [], []
+        for a, b in zip(idx[:-1], idx[1:]):
+            if b - a < 2:
+                continue
+            y = self.X[a:b, coord]
+            vc.append(float(np.mean(self.v[a:b])))
+            amp.append(0.5 * float(y.max() - y.min()))
+        return np.array(vc), np.array(amp)
+
+
+def simulate_sweep(system, v_start: float, v_end: float, accel_m_s2: float, *, x_init=None,
+                   perturbation: float = 1e-4, coord: int = 0, method: str = "LSODA",
+                   rtol: float = 1e-7, atol=None, max_step_s: float | None = None,
+                   n_per_s: int = 2000) -> SweepResult:
+    """Slow braking (v_end < v_start) or acceleration (v_end > v_start) at the constant rate
+    |accel_m_s2| [m/s²]: ẋ = f(x, v_v(t)), v_v(t) = v_start ± |a| t, from ``x_init`` (default:
+    the quasi-steady state at v_start plus ``perturbation`` · x_scale in ``coord``).  With
+    the system's exact ``jacobian(x, v_v)`` for the implicit methods.  Output on n_per_s
+    points per second."""
+    if method not in METHODS:
+        raise ValueError(f"method = {method!r}; allowed: {', '.join(METHODS)}")
+    for name, val in (("v_start", v_start), ("v_end", v_end)):
+        if not (np.isfinite(val) and val > 0):
+            raise VelocityError(f"{name} = {val!r} m/s: a velocity sweep needs v_v > 0")
+    if not (np.isfinite(accel_m_s2) and accel_m_s2 != 0):
+        raise ValueError(f"accel_m_s2 = {accel_m_s2!r}: must be finite and non-zero")
+    a = abs(float(accel_m_s2)) * (1.0 if v_end > v_start else -1.0)
+    t_end = (v_end - v_start) / a
+    sc = getattr(system, "x_scale", None)
+    if x_init is None:
+        x_init = np.asarray(steady_state(system, v_start), float).copy()
+        x_init[coord] += perturbation * (1.0 if sc is None else float(np.asarray(sc)[coord]))
+    x_init = np.asarray(x_init, float)
+    if atol is None:
+        atol = 1e-9 if sc is None else 1e-7 * np.asarray(sc, float)
+    vt = lambda t: v_start + a * t  # noqa: E731
+    kw = {} if max_step_s is None else {"max_step": max_step_s}
+    own = getattr(system, "jacobian", None)
+    if own is not None and method in ("LSODA", "Radau", "BDF"):
+        kw["jac"] = lambda t, x: own(x, vt(t))
+    n_out = max(2, int(n_per_s * t_end))
+    t_eval = np.linspace(0.0, t_end, n_out)
+    sol = solve_ivp(lambda t, x: system.rhs(t, x, vt(t)), (0.0, t_end), x_init, method=method,
+                    t_eval=t_eval, rtol=rtol, atol=atol, **kw)
+    if not sol.success or not np.all(np.isfinite(sol.y)):
+        raise RuntimeError(f"velocity sweep {v_start:g} -> {v_end:g} m/s failed: {sol.message}")
+    return SweepResult(t=sol.t, v=vt(sol.t), X=sol.y.T, accel_m_s2=a, method=method, nfev=int(sol.nfev))

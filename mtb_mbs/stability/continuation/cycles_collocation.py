@@ -641,6 +641,11 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
         else:
             if isinstance(orbit, CollocationOrbit):
                 U0 = evaluate_piecewise(orbit.tau, orbit.nodes, orbit.ncol, t_nodes) / xs
+                if disc.adapt_every:
+                    # the mesh adapted to the given orbit (a stick-slip orbit's sharp transitions
+                    # are lost on the uniform mesh)
+                    tau_a, U0, _ = remesh(tau0, U0, m, uniform=disc.uniform)
+                    mesh0 = eng.mesh(tau_a)
             else:
                 U0 = _orbit_from_integration(problem, x0, T0, p0, tau0, m)
             first = eng.start_natural(mesh0, U0, T0, p0, direction)
@@ -721,6 +726,10 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
             if new.T > T_max:
                 reason = f"period bound period_max_s = {T_max:g} s"
                 break
+            if steps > 4 and _closes(pts[-2], new, first, problem, eng):
+                # an isola: the branch has come round to its first orbit
+                reason = "closed branch (isola): back at the first orbit"
+                break
             if disc.adapt_every and (steps % disc.adapt_every == 0
                                      or abs(new.trivial - 1.0) > TRIVIAL_TOL
                                      or imbalance(new.tau, new.U, eng.m, disc.uniform) > MAX_IMBALANCE):
@@ -738,6 +747,34 @@ def continue_cycles_collocation(problem: ContinuationProblem, v_start: float | N
         bar.close()
     warn_partial(reason)
     return _branch(problem, eng, pts, special, reason, time.perf_counter() - t_start)
+
+
+def _closes(cur: _Pt, new: _Pt, first: _Pt, problem, eng) -> bool:
+    """Does the step cur -> new pass the first point?  A cheap test in (p/p_s, x_max/x_s,
+    x_min/x_s, T/T_s, 10·largest |μ|) (within half the step, projection near it), then
+    the orbits themselves: the new orbit, phase-shifted onto the first one, within
+    3/4 of the step's node distance (max norm, scaled units)."""
+    k = problem.measure
+    xs, ps = problem.x_scale[k], problem.p_scale
+
+    def z(pt):
+        mu = float(np.max(np.abs(pt.mult))) if pt.mult is not None and len(pt.mult) else 0.0
+        return np.array([pt.p / ps, pt.xmax / xs, pt.xmin / xs, pt.T / eng.T_s, 10.0 * mu])
+    a, b, c = z(cur), z(new), z(first)
+    seg = b - a
+    L2 = float(seg @ seg)
+    if L2 == 0.0:
+        return False
+    t = float((c - a) @ seg) / L2
+    if not (-0.25 < t <= 1.25 and float(np.linalg.norm(a + t * seg - c)) < 0.5 * np.sqrt(L2)):
+        return False
+    step = float(np.max(np.abs(new.U - cur.U))) if new.mesh is cur.mesh else np.inf
+    tn = node_times(first.tau, eng.m)
+    best = np.inf
+    for sft in np.linspace(0.0, 1.0, 400, endpoint=False):
+        d = float(np.max(np.abs(evaluate_piecewise(new.tau, new.U, eng.m, tn + sft) - first.U)))
+        best = min(best, d)
+    return best < max(0.75 * step, 1e-6)
 
 
 class _NoBar:

@@ -99,6 +99,44 @@ class ContinuationProblem:
                    steady=lambda p, guess=None: model_at(p).steady_state(v_v, guess),
                    measure=measure, state_names=getattr(m0, "state_names", None))
 
+    @classmethod
+    def family(cls, model_at: Callable, q0: float, v_v: float, *, param_name: str = "q",
+               q_scale: float | None = None, q_bounds=(-np.inf, np.inf), measure: int = 0,
+               fd_step: float = 1e-6):
+        """A family parameter q freed at fixed v_v [m/s]: ``model_at(q) -> model`` (memoized
+        here), e.g. the friction gradient δ_μ of a law built per value.  With models that
+        offer ``rhs_jacobian_batch`` the collocation gets their exact ∂f/∂x and ∂f/∂q by
+        central differences of the rhs (step fd_step · q_scale)."""
+        cache: dict = {}
+        qs = float(q_scale) if q_scale else max(abs(float(q0)), 1e-6)
+
+        def at(q):
+            k = float(q)
+            if k not in cache:
+                if len(cache) > 64:
+                    cache.clear()
+                cache[k] = model_at(k)
+            return cache[k]
+        m0 = at(q0)
+        x0 = np.asarray(m0.steady_state(v_v), float)
+        vec = bool(getattr(m0, "vectorized", False))
+
+        def rhs_many(q, X):
+            if vec:
+                return np.asarray(at(q).rhs(0.0, X, v_v), float)
+            return np.column_stack([np.asarray(at(q).rhs(0.0, X[:, i], v_v), float) for i in range(X.shape[1])])
+
+        def batch(X, q):
+            F, A, _ = at(q).rhs_jacobian_batch(X, v_v)
+            h = fd_step * qs
+            return F, A, (rhs_many(q + h, X) - rhs_many(q - h, X)) / (2 * h)
+        if getattr(m0, "rhs_jacobian_batch", None) is None:
+            batch = None
+        return cls(lambda t, x, q: at(q).rhs(t, x, v_v), x0, x_scale=getattr(m0, "x_scale", None),
+                   p_scale=qs, param_name=param_name, p_bounds=q_bounds,
+                   vectorized=vec, steady=lambda q, guess=None: at(q).steady_state(v_v, guess), measure=measure,
+                   state_names=getattr(m0, "state_names", None), batch_jacobian=batch)
+
     # -- evaluations ----------------------------------------------------------
     def f(self, x, p):
         return np.asarray(self._rhs(0.0, x, p), float)
