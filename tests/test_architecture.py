@@ -33,7 +33,8 @@ LAYERS = {
     "report": {"model", "mbs", "output"},
     "studies": {"model", "stability", "reduced", "mbs", "report", "output"},
     "validation": {"model", "stability", "reduced", "mbs", "output"},
-    "cli": {"model", "stability", "reduced", "mbs", "report", "studies", "validation", "output"},
+    "postcritical": {"model", "stability", "reduced", "mbs", "output"},
+    "cli": {"model", "stability", "reduced", "mbs", "report", "studies", "validation", "postcritical", "output"},
 }
 
 

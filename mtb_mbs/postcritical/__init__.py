@@ -1,0 +1,13 @@
+"""Post-critical behaviour of the reference brake (thesis §3.5, Papers C–E; issue 10 items 3–4):
+the analyses that combine the reduced and full models with the continuation toolkit.
+
+* :mod:`~mtb_mbs.postcritical.families` — one-parameter families around the critical contact
+  condition (the δ_μ family of Paper E, the kinetic level of the "contaminated" shape, the
+  damping ratio) and the corner model built per member with the frame mode reused.
+* :mod:`~mtb_mbs.postcritical.branches` — cycle branches from the Hopf points with stick shares,
+  their structure (no-jump / two-jump), isolas, fold-of-cycles curves in two parameters.
+* :mod:`~mtb_mbs.postcritical.hysteresis` — slow braking and accelerating sweeps across the
+  two-jump window and the jump velocities they show.
+* :mod:`~mtb_mbs.postcritical.full` — periodic orbits of the full 28-state model, its compiled
+  constant-velocity simulation (RODAS4) with Poincaré sections, the orbit check against Exudyn.
+"""
