@@ -1,0 +1,82 @@
+"""Periodic orbits of the full 28-state model (issue 10 item 4): the cycles born at the lower Hopf
+point of the critical reference ("contaminated", lateral friction on, ζ = 1 %), continued in v_v
+by collocation with exact Jacobians (FullSystem.rhs_jacobian_batch), Floquet multipliers, and one
+orbit against a long Exudyn time simulation of the same brake at constant velocity.
+
+Expected values are derived, not measured: near a supercritical Hopf point the cycle's period
+tends to 2π/ω_H and its amplitude² grows linearly with the distance to the Hopf point (normal
+form); the trivial multiplier is 1; the Exudyn assembly and FullModel share one model core, so a
+periodic orbit of one is a periodic orbit of the other to the integrator's and the mesh's accuracy
+(issue: period ≤ 0.1 %, amplitude ≤ 1 %).
+"""
+import numpy as np
+import pytest
+
+from mtb_mbs.mbs.full_system import FullSystem
+from mtb_mbs.model.params import load_params
+from mtb_mbs.postcritical.full import PSI, constant_velocity_scenario, oscillation_of, run_from
+from mtb_mbs.stability.continuation import (Collocation, ContinuationOptions, ContinuationProblem,
+                                            continue_cycles, continue_equilibria)
+
+KMH = 1.0 / 3.6
+
+
+@pytest.fixture(scope="module")
+def params():
+    return load_params(overrides={"friction.characteristic": "contaminated"})
+
+
+@pytest.fixture(scope="module")
+def branch(params):
+    s = FullSystem(params)
+    pb = ContinuationProblem.velocity(s, measure=PSI[0])
+    eq = continue_equilibria(pb, 8.0 * KMH, 5.0 * KMH, ContinuationOptions(ds=0.2, ds_max=1.0, progress=False))
+    H = eq.of("H")
+    assert len(H) == 1                                     # the lower Hopf point of the corner-yaw pair
+    with pytest.warns(RuntimeWarning, match="max_steps"):
+        cb = continue_cycles(pb, from_hopf=H[0], method=Collocation(ntst=30),
+                             options=ContinuationOptions(ds=0.5, ds_max=8.0, max_steps=10, progress=False))
+    return s, H[0], cb
+
+
+def test_batch_jacobian_is_the_state_jacobian(params):
+    s = FullSystem(params)
+    v = 7.0 * KMH
+    x0 = np.asarray(s.steady_state(v), float)
+    X = x0[:, None] + 1e-4 * np.random.default_rng(1).standard_normal((28, 3)) * s.x_scale[:, None]
+    F, A, Fv = s.rhs_jacobian_batch(X, v)
+    for k in range(3):
+        np.testing.assert_allclose(F[:, k], s.rhs(0.0, X[:, k], v), rtol=1e-12, atol=0)
+        np.testing.assert_array_equal(A[k], s.jacobian(X[:, k], v))
+    h = 1e-6
+    fd = (s.rhs(0.0, X[:, 0], v + h) - s.rhs(0.0, X[:, 0], v - h)) / (2 * h)
+    np.testing.assert_allclose(Fv[:, 0], fd, rtol=1e-5, atol=1e-6 * np.max(np.abs(fd)))
+
+
+@pytest.mark.slow
+def test_full_model_cycles_from_the_lower_hopf_point_and_their_floquet_multipliers(branch):
+    s, h, cb = branch
+    assert len(cb) >= 8
+    # the cycles exist above the lower Hopf point (the unstable window lies above it)
+    assert np.all(cb.param > h.param - 1e-6)
+    # period -> 2π/ω_H at the Hopf point
+    assert abs(cb.period_s[0] / h.period_s - 1) < 1e-3
+    # supercritical: amplitude² linear in v − v_H (normal form), stable cycles
+    a2, dv = cb.amplitude[1:6] ** 2, cb.param[1:6] - h.param
+    slope = a2 / dv
+    assert np.ptp(slope) < 0.1 * np.mean(slope)
+    assert np.all(cb.stable[1:])
+    assert np.max(np.abs(cb.trivial_multiplier[1:] - 1.0)) < 1e-5
+    mu = np.array([np.abs(o.multipliers).max() for o in cb.orbits[1:]])
+    assert np.all(mu < 1.0)
+
+
+@pytest.mark.slow
+def test_one_orbit_against_a_long_exudyn_simulation(params, branch):
+    s, h, cb = branch
+    o = cb.orbits[-1]
+    sc = constant_velocity_scenario(o.param / KMH, 1.5, params=params)
+    t, X, wall, rtf = run_from(sc, o.x([0.0])[0])
+    T, A = oscillation_of(t, X[:, PSI[0]], n_periods=10)       # the last 10 of ≈ 54 periods
+    assert abs(T / o.period_s - 1) <= 1e-3
+    assert abs(A / cb.amplitude[-1] - 1) <= 1e-2
