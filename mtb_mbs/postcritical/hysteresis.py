@@ -29,6 +29,20 @@ class Sweep:
     jumps_kmh: list            # velocities where the envelope crosses ``threshold``
     threshold: float
 
+    def crossings(self, threshold: float, v_lo_kmh: float = -np.inf, v_hi_kmh: float = np.inf) -> list:
+        """Velocities [km/h], in sweep order, where the envelope crosses ``threshold`` inside
+        (v_lo, v_hi) (one window per side of a two-jump branch: the attractors' amplitudes
+        differ between the upper and the lower hysteresis)."""
+        v, a = self.v_env / KMH, self.amplitude
+        s = np.sign(a - threshold)
+        out = []
+        for i in np.flatnonzero(s[:-1] * s[1:] < 0):
+            w = (threshold - a[i]) / (a[i + 1] - a[i])
+            vc = float(v[i] + w * (v[i + 1] - v[i]))
+            if v_lo_kmh < vc < v_hi_kmh:
+                out.append(vc)
+        return out
+
 
 def sweep_jumps(system, v_start_kmh: float, v_end_kmh: float, accel_m_s2: float, x_init, *,
                 threshold: float, coord: int = 0, window_s: float = 0.1, **kw) -> Sweep:
@@ -37,10 +51,6 @@ def sweep_jumps(system, v_start_kmh: float, v_end_kmh: float, accel_m_s2: float,
     cycle's amplitude), in sweep order."""
     r = simulate_sweep(system, v_start_kmh * KMH, v_end_kmh * KMH, accel_m_s2, x_init=x_init, **kw)
     v, a = r.envelope(coord, window_s)
-    s = np.sign(a - threshold)
-    k = np.flatnonzero(s[:-1] * s[1:] < 0)
-    jumps = []
-    for i in k:
-        w = (threshold - a[i]) / (a[i + 1] - a[i])
-        jumps.append(float((v[i] + w * (v[i + 1] - v[i])) / KMH))
-    return Sweep(result=r, v_env=v, amplitude=a, jumps_kmh=jumps, threshold=float(threshold))
+    sw = Sweep(result=r, v_env=v, amplitude=a, jumps_kmh=[], threshold=float(threshold))
+    sw.jumps_kmh = sw.crossings(threshold)
+    return sw
