@@ -53,11 +53,12 @@ def _record(key, value):
 def _plot_branch(ax, cb, color, label, stick=None):
     """amplitude vs v, stable solid / unstable dashed, folds and Hopf ends marked."""
     v, a, st = cb.param_kmh, cb.amplitude * 1e3, np.asarray(cb.stable)
-    first = True
-    for i in range(len(cb) - 1):
-        ax.plot(v[i:i + 2], a[i:i + 2], "-" if st[i] and st[i + 1] else "--", color=color, lw=1.4,
-                label=label if first else None)
-        first = False
+    # a segment is stable when both its ends are; NaN breaks the other line there
+    seg = np.r_[st[:-1] & st[1:], st[-1]]
+    solid = np.where(seg | np.r_[False, seg[:-1]], a, np.nan)
+    dashed = np.where(~seg | np.r_[True, ~seg[:-1]], a, np.nan)
+    ax.plot(v, solid, "-", color=color, lw=1.4, label=label)
+    ax.plot(v, dashed, "--", color=color, lw=1.4)
     if stick is not None and np.any(stick > 0):
         s = stick > 0
         ax.scatter(v[s], a[s], s=6 + 400 * stick[s], color=color, alpha=0.35, lw=0)
@@ -349,7 +350,9 @@ def full():
                      "special": [(q.label, q.param / KMH) for q in cb.points],
                      "max_amplitude_mrad": float(cb.amplitude.max() * 1e3),
                      "max_multiplier": float(mu.max())}
-    k = int(np.flatnonzero(np.asarray(cb.stable))[-5])
+    # the largest stable orbit (away from the Hopf points)
+    stab = np.asarray(cb.stable)
+    k = int(np.argmax(np.where(stab, cb.amplitude, -1.0)))
     o = cb.orbits[k]
     sc = constant_velocity_scenario(o.param / KMH, 1.5, params=p)
     t, X, wall, rtf = run_from(sc, o.x([0.0])[0])
@@ -389,12 +392,12 @@ def full():
     axs[1].set_xlabel("v_v [km/h]")
     axs[1].set_ylabel("max |μ| (non-trivial Floquet multipliers)")
     axs[1].set_title("stability of the cycles", fontsize=8)
-    tt = o.sample(400)
-    axs[2].plot(t[t > t[-1] - 3 * T] - (t[-1] - 3 * T), X[t > t[-1] - 3 * T, PSI[0]] * 1e3, "-", color="C0",
-                lw=1.5, label="Exudyn, 1.5 s from the orbit")
-    for n in range(3):
-        axs[2].plot(tt[0] + n * o.period_s, tt[1][:, PSI[0]] * 1e3, ":", color="k", lw=1,
-                    label="collocation orbit" if n == 0 else None)
+    w = t > t[-1] - 3 * T
+    axs[2].plot(t[w] - t[w][0], X[w, PSI[0]] * 1e3, "-", color="C0", lw=2.5, alpha=0.6,
+                label="Exudyn, 1.5 s from the orbit")
+    # the orbit at the same times (it starts at its phase 0 at t = 0), with the measured period
+    axs[2].plot(t[w] - t[w][0], o.x(np.mod(t[w] * o.period_s / T, o.period_s))[:, PSI[0]] * 1e3, ":",
+                color="k", lw=1.2, label="collocation orbit")
     axs[2].set_xlabel("t [s] (last 3 periods)")
     axs[2].set_ylabel("ψ_1 [mrad]")
     axs[2].set_title(f"{o.param / KMH:.2f} km/h: period {rec['exudyn_check']['period_rel']:+.1e}, "
