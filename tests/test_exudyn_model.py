@@ -74,6 +74,29 @@ def test_against_scipy_reference(p):
     assert np.abs(phi - ref[24:]).max() < 1e-8 * np.abs(phi).max()
 
 
+def test_static_solver_equilibrium_is_the_quasi_steady_state_at_the_requested_time():
+    """MbsModel.solve_static(t) on a braking drive with the scenario's disturbance (critical_braking:
+    0.5 m/s², multisine yaw moments of 2 N m RMS), started from the quasi-steady state at v_v(0):
+    the equilibrium it finds is that state to Newton precision, i.e. the inputs are taken at t = 0
+    (Exudyn's static solver runs its load step at quasi-time loadStepStart + loadStepDuration,
+    1 s by default: v_v(1 s) is 0.5 m/s lower) and without the zero-mean disturbance (whose
+    moments at that time, 0.6-1.2 N m on every corner, turned the frame by 8e-7 rad)."""
+    from mtb_mbs.model.scenario import load_scenario
+    from mtb_mbs.mbs.simulate import drive_from_scenario
+
+    sc = load_scenario("critical_braking")
+    dr = drive_from_scenario(sc)
+    assert dr.accel_m_s2 < 0 and dr.disturbance is not None and dr.disturbance.active
+    m = build_model(sc.params, dr)
+    x0 = quasi_steady_state(m, dr.v(0.0), dr.u(0.0))
+    m.set_initial_state(x0[:12], np.zeros(12), x0[24:])
+    q = m.solve_static(0.0, rtol=1e-10, atol=1e-8)
+    for c in range(3):     # x, y, ψ of the four corners
+        ref = x0[c:12:3]
+        assert np.abs(q[c::3] - ref).max() <= 1e-6 * np.abs(ref).max(), (c, q[c::3], ref)
+    assert dr.v(0.0) == m.drive.v(0.0) and m.drive.disturbance is dr.disturbance   # drive restored
+
+
 def test_static_deflection_equals_influence_coefficients(p):
     """Friction and magnets off, constant external moments/forces: the static solution on the
     reference support equals δ·load with δ = (K_f + K_pad)_ff⁻¹ (thesis Eq. 2)."""

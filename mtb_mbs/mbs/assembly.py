@@ -55,6 +55,8 @@ from mtb_mbs.mbs.feedback import GainSchedule, feedback_inputs_k, no_control
 
 _CUR = exu.ConfigurationType.Current
 FRAMES = ("condensed", "beams")
+# absolute residual tolerance of the beams' static start per element of a beam (MbsModel.set_beams_initial_state)
+_STATIC_ATOL_PER_ELEMENT_N = 1.5e-4
 
 
 
@@ -530,7 +532,10 @@ class MbsModel:
             mbs.SetObjectParameter(self.ode2_object, "forceVector", list(base + extra))
             mbs.Assemble()
         try:
-            self.solve_static(0.0, rtol=1e-8, atol=1e-3)
+            # the residual's round-off floor grows with the element stiffness (measured at the critical
+            # braking's start: 6e-4 N with 16 elements per beam, 2e-3 N with 32, 5e-3 N with 64); at this
+            # tolerance the deflection is off by < 1e-8 m (softest combined stiffness 3e5 N/m)
+            self.solve_static(0.0, rtol=1e-8, atol=_STATIC_ATOL_PER_ELEMENT_N * self.options.beam_n_sub)
             state = sd.GetSystemState(configuration=Cur)
         finally:
             if np.any(extra):
@@ -563,7 +568,12 @@ class MbsModel:
         mbs.Assemble()
 
     def solve_static(self, t: float = 0.0, load_steps: int = 1, rtol: float = 1e-5, atol: float = 1e-6) -> np.ndarray:
-        """Static equilibrium q (12,) with the fluxes held at their initial values (Exudyn static solver)."""
+        """Static equilibrium q (12,) with the fluxes held at their initial values (Exudyn static solver),
+        the drive's inputs v_v(t), u_B(t) held and without the scenario's disturbance: the
+        quasi-steady state of ``linearize.quasi_steady_state`` (the multisine is zero-mean and does not
+        move it, model.disturbance). Exudyn's static solver calls the user functions at its own
+        quasi-time (loadStepStart + loadStepDuration, 1 s by default: v_v(1 s) on a braking drive),
+        so the drive is replaced by the constant one of ``linearize.constant_inputs`` while it runs."""
         ss = exu.SimulationSettings()
         ss.solution.file.write = False
         ss.staticSolver.verboseMode = 0
@@ -578,18 +588,22 @@ class MbsModel:
         # the fluxes held: φ̇ = 0 during the static solve (Exudyn's static solver does not
         # handle the ODE1 rates itself), the user force sees the held fluxes
         mbs = self.mbs
-        mbs.SetObjectParameter(self.ode1_object, "rhsUserFunction", _zero_rates)
-        mbs.Assemble()
         sd = mbs.systemData
         Cur, Ini = exu.ConfigurationType.Current, exu.ConfigurationType.Initial
-        initial = sd.GetSystemState(configuration=Ini)
+        initial = sd.GetSystemState(configuration=Ini)   # before the re-assembly resets it (set_initial_state)
+        mbs.SetObjectParameter(self.ode1_object, "rhsUserFunction", _zero_rates)
+        mbs.Assemble()
+        sd.SetSystemState(initial, configuration=Ini)
         state = None
+        drive = self.drive   # read by the user functions at every call
+        self.drive = Drive(v0_m_s=drive.v(float(t)), u_on_V=drive.u(float(t)))
         try:
             ok = mbs.SolveStatic(ss)
             state = sd.GetSystemState(configuration=Cur)
         except exu.SolverError:
             ok = False
         finally:
+            self.drive = drive
             mbs.SetObjectParameter(self.ode1_object, "rhsUserFunction", self._ode1_rhs)
             mbs.Assemble()   # re-assembly resets the configurations: restore them
             sd.SetSystemState(initial, configuration=Ini)
