@@ -179,7 +179,9 @@ def pad_stiffness(frame: FrameLayout, fs: FrameStiffness, *, damping: bool = Fal
     The pad point displacement is taken from the condensation without pad load (pad in series with
     the local beam compliance neglected). Measured on the reference brake against the pad spring
     placed at the beam midpoint before condensation: the pad-dominated modes (33–56 Hz) are up to
-    1.1 % too high, the 28 Hz corner-yaw mode is unchanged (< 0.01 %).
+    1.1 % too high, the 28 Hz corner-yaw mode is unchanged (< 0.01 %). Statically the pad is in series
+    with the axial stiffness 4EA/L of the connecting beam's two halves: the condensed pad is
+    k_pad·L/(4EA) = 2.2 % too stiff (tests/test_beams_dynamics.py, static equilibrium).
     """
     k = frame.pad_damping_Ns_per_m if damping else frame.pad_stiffness_N_per_m
     return k * fs.pad_rows.T @ fs.pad_rows

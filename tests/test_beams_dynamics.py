@@ -102,22 +102,46 @@ def test_short_critical_braking_run_matches_the_condensed_model():
         assert e1[-1] > 1.2 * e1[0] and e2[-1] > 1.2 * e2[0]    # growing in both
 
 
+def _mirror(q):
+    """q (12,) mirrored left-right (corners 1↔2, 4↔3; x even, y and ψ odd)."""
+    m = np.asarray(q, dtype=float).reshape(4, 3)[[1, 0, 3, 2]] * np.array([1.0, -1.0, -1.0])
+    return m.ravel()
+
+
 def test_beam_frame_static_equilibrium_is_the_quasi_steady_state():
-    """The beams' static equilibrium at the critical braking's initial velocity (friction
-    sliding at v_v, fluxes held) against the condensed model's quasi-steady state: every
-    deflection within 4 %. Measured on the re-calibrated reference (connecting beams on 0.33 m
-    brackets, tube 88.9 / SHS 90): longitudinal 2.1 %, lateral 2.9 %, yaw 2.1 %; on the former
-    frame (0.12 m brackets) 3.3 %, 0.1 %, 0.6 %. The longitudinal part is the condensation's
-    neglect of the beam's local compliance in series with the pad (geometry.frame_fe.pad_stiffness,
-    the approximation that puts the pad modes ~1 % high); why the lateral and yaw parts grew with
-    the longer brackets is not yet explained (δ itself agrees within 1 %, test_exudyn_model; the
-    beams' static solver does not converge with 32 elements per beam to check the discretization)."""
+    """The beams' static equilibrium at the critical braking's initial velocity (friction sliding
+    at v_v(0), fluxes held, the scenario's zero-mean disturbance left out) against the condensed
+    model's quasi-steady state.
+
+    The condensation carries each transmission pad at the beam midpoint's displacement of the
+    UNLOADED beam (geometry.frame_fe.pad_stiffness); the beams put the pad on the midpoint node,
+    in series with the axial stiffness of the connecting beam's two halves, 2·EA/(L/2). The
+    condensed reference therefore uses the pad's series stiffness k_pad/(1 + k_pad·L/(4EA))
+    (closed form, −2.2 %); with the nominal pads the longitudinal deflection differs by 2.0 %.
+    What remains is the beams' discretization (ObjectBeamGeometricallyExact2D converges as 1/n²;
+    the Hermite elements of the condensation are exact for end loads): measured with 8/16/32/64
+    elements per beam x 0.18/0.048/0.015 %, lateral 1.5/0.40/0.12/0.05 %, yaw 1.5/0.39/0.11/0.04 %.
+    Asserted at the default 16: every deflection within 0.6 %, the error of the lateral and yaw
+    deflections 4× (3-5×) the one with 8 elements, and the equilibrium mirror-symmetric like the
+    frame and its loads. (The formerly reported 2.9 % lateral / 2.1 % yaw were the static solver
+    running at quasi-time 1 s: v_v(1 s) and the multisine's moments at 1 s, which turned the frame
+    by 8e-7 rad; not the 0.33 m brackets.)"""
     sc = load_scenario("critical_braking")
     dr = drive_from_scenario(sc)
-    x0 = quasi_steady_state(build_model(sc.params, dr), dr.v(0.0), dr.u(0.0))
-    mb = build_model(sc.params, dr, frame="beams")
-    mb.set_beams_initial_state()
-    q = mb.get_state(exu.ConfigurationType.Initial)[0]
-    for c, tol in ((0, 0.04), (1, 0.04), (2, 0.04)):
-        ref = x0[c:12:3]
-        assert np.abs(q[c::3] - ref).max() <= tol * np.abs(ref).max(), (c, np.abs(q[c::3] - ref).max() / np.abs(ref).max())
+    assert dr.disturbance is not None and dr.disturbance.active and dr.accel_m_s2 < 0
+    fr = sc.params.frame
+    L = fr.magnet_pitch_m - 2.0 * fr.conn_beam_attach_xi_m            # connecting beam length
+    k_half = fr.conn_beam.E_Pa * fr.conn_beam.A_m2 / (0.5 * L)        # each half, axially
+    k_series = 1.0 / (1.0 / fr.pad_stiffness_N_per_m + 1.0 / (2.0 * k_half))   # the halves in parallel
+    p_series = dataclasses.replace(sc.params, frame=dataclasses.replace(fr, pad_stiffness_N_per_m=k_series))
+    x0 = quasi_steady_state(build_model(p_series, dr), dr.v(0.0), dr.u(0.0))
+    err = {}
+    for n in (8, 16):
+        mb = build_model(sc.params, dr, frame="beams", beam_n_sub=n)
+        mb.set_beams_initial_state()
+        q = mb.get_state(exu.ConfigurationType.Initial)[0]
+        err[n] = np.array([np.abs(q[c::3] - x0[c:12:3]).max() / np.abs(x0[c:12:3]).max() for c in range(3)])
+        assert np.abs(q - _mirror(q)).max() <= 1e-6 * np.abs(q).max(), n
+    assert np.all(err[16] <= 0.006), err[16]
+    ratio = err[8][1:] / err[16][1:]
+    assert np.all((ratio > 3.0) & (ratio < 5.0)), ratio

@@ -27,7 +27,8 @@ joined rigidly to the magnets (revolute joint + rotation coordinate
 constraint); pads as coordinate springs at the connecting beams' midpoints.
 This variant needs an implicit or static solver (constraints); it is the
 cross-check of the condensed K_f (MODEL §2): static δ within 1 % of the
-condensation with 16 elements per beam. For dynamics the beams carry a small
+condensation with 16 elements per beam (0.25 % without pads; converging as 1/n²
+with n elements per beam, docs/performance.md). For dynamics the beams carry a small
 regularizing mass (ModelOptions.beam_mass_per_length_kg_m; massless beams make
 the mass matrix singular, which had the implicit solver fail and halve its
 step down to ~1e-7 s: RTF ~ 3e-4) and the solver uses the sparse linear solver
