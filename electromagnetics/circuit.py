@@ -33,6 +33,8 @@ The kernels ``*_k`` are the single implementation (numba-jitted when available).
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from ._jit import flat, njit, unflat
@@ -147,7 +149,13 @@ def steady_conductances(supply: SupplyCircuit):
 def circuit_params(magnet: MagnetCircuit, supply: SupplyCircuit, R_eff_design: float = 0.0) -> np.ndarray:
     """The kernel argument cp (CP_SIZE,) of a wiring and regulation; R_eff_design (1/H): the magnets'
     effective reluctance at the current loop's design point (standstill, centred; needed for
-    regulation = "current")."""
+    regulation = "current").  Memoized per (magnet, supply, R_eff_design) (frozen parameter
+    sets): the reduced models evaluate the circuit once per rhs call; a copy is returned."""
+    return _circuit_params(magnet, supply, float(R_eff_design)).copy()
+
+
+@lru_cache(maxsize=64)
+def _circuit_params(magnet: MagnetCircuit, supply: SupplyCircuit, R_eff_design: float) -> np.ndarray:
     bom, sob, gob, Rb, nc = topology(supply)
     N, G = float(magnet.turns), float(magnet.G_S)
     nb, ns = int(sob.size), n_sources(supply)
