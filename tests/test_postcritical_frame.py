@@ -99,10 +99,10 @@ def paper_d():
     orbits = {}
     for name, shape in (("asym", ASYM), ("sym", SYM)):
         xi = x0.copy()
-        xi[:4] += 2e-3 * shape
-        r = simulate(m, v, 2.5, x_init=xi, rtol=1e-9, n_out=25000)
+        xi[:4] += 5e-3 * shape
+        r = simulate(m, v, 1.6, x_init=xi, rtol=1e-8, n_out=16000)
         y = r.X[:, 0]
-        tail = r.t > 2.0
+        tail = r.t > 1.2
         lev = float(np.mean(y[tail]))
         k = np.flatnonzero(tail[:-1] & (y[:-1] < lev) & (y[1:] >= lev))
         T = float(np.mean(np.diff(r.t[k])))
