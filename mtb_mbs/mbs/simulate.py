@@ -17,7 +17,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import exudyn as exu
-from scipy.interpolate import CubicHermiteSpline
 
 from mtb_mbs.model import core as mc
 from mtb_mbs.output.interrupts import interrupt_requested, interrupts_deferred
@@ -146,6 +145,31 @@ def _breaks(sc: Scenario, drive: Drive, T: float) -> list[float]:
     return sorted(breaks) + [T]
 
 
+HERMITE_CHUNK = 4096             # output samples interpolated per block (bounds the temporaries)
+
+
+def hermite_interpolate(ts: np.ndarray, xs: np.ndarray, dxs: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Piecewise cubic Hermite interpolation of the accepted steps (ts, xs, dxs = f(ts, xs)) at t.
+
+    On [t_i, t_i+1] with h = t_i+1 - t_i and s = (t - t_i)/h (Hairer, Nørsett & Wanner I, §II.6):
+        x(t) = (1 - 3s² + 2s³) x_i + (s - 2s² + s³) h ẋ_i + (3s² - 2s³) x_i+1 + (s³ - s²) h ẋ_i+1,
+    the same interpolant as scipy's CubicHermiteSpline, evaluated in blocks of HERMITE_CHUNK
+    output samples so that no coefficient array of the (many more) steps is built: the peak memory
+    of a run is its step record, not four times it. t must lie in [ts[0], ts[-1]].
+    """
+    out = np.empty((len(t), xs.shape[1]))
+    for a in range(0, len(t), HERMITE_CHUNK):
+        tt = t[a:a + HERMITE_CHUNK]
+        i = np.clip(np.searchsorted(ts, tt, side="right") - 1, 0, len(ts) - 2)
+        h = ts[i + 1] - ts[i]
+        s = ((tt - ts[i]) / h)[:, None]
+        s2, s3 = s * s, s * s * s
+        hh = h[:, None]
+        out[a:a + HERMITE_CHUNK] = ((1.0 - 3.0 * s2 + 2.0 * s3) * xs[i] + (s - 2.0 * s2 + s3) * hh * dxs[i]
+                                    + (3.0 * s2 - 2.0 * s3) * xs[i + 1] + (s3 - s2) * hh * dxs[i + 1])
+    return out
+
+
 def run(scenario: Scenario | str | None = None, *, progress: bool = True, model: MbsModel | None = None,
         x0=None, postprocess: bool = True) -> SimulationResult:
     """Simulate a scenario; returns states on the output grid and (postprocess) all timeseries.
@@ -214,7 +238,7 @@ def run(scenario: Scenario | str | None = None, *, progress: bool = True, model:
         lo, hi = ts[0], ts[-1]
         sel = (t_out >= lo - 1e-12) & ((t_out < hi) if k < len(segments) - 1 else (t_out <= hi + 1e-12))
         if len(ts) >= 2:
-            X[sel] = CubicHermiteSpline(ts, xs, dxs, axis=0)(np.clip(t_out[sel], lo, hi))
+            X[sel] = hermite_interpolate(ts, xs, dxs, np.clip(t_out[sel], lo, hi))
         else:
             X[sel] = xs[0]
     res = SimulationResult(scenario=sc, model=model, t=t_out, q=X[:, :12], qd=X[:, 12:24], phi=X[:, 24:],
