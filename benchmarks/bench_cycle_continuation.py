@@ -1,6 +1,7 @@
 """Benchmark (issue 10, item 2): continuation of the minimal model's cycle
 branch from Hopf point to Hopf point, steep2 and dry at the reference ζ = 1 % (issue 10
-named ζ = 0.2 % for the former reference brake, see below), and the
+named ζ = 0.2 % for the former reference brake, see below) and dry at ζ = 0.2 % (the case of
+issue 10 that did not finish; steep2 has no Hopf pair above 0.5 km/h there), and the
 Hopf curve in (v, ζ), against AUTO-07p's speed.
 
 Reference: AUTO-07p computes 470 points of the steep2 branch in 0.75 s on one
@@ -16,7 +17,9 @@ solves) and the load average: on a shared machine the wall time is inflated
 by the other processes; the CPU time of this process is the quieter number
 (both are judged against the targets).
 
-    python benchmarks/bench_cycle_continuation.py [--repeat 3] [--ntst 40] [--ds-max 0.3]
+    python benchmarks/bench_cycle_continuation.py [--repeat 3] [--ntst 40] [--ds-max 0.3] [--cases steep2:0.01,dry:0.01,dry:0.002]
+
+(dry at 0.2 % spans 28.6 -> 0.7 km/h: 595 points with --ds-max 0.3, 312 with 0.6)
 """
 from __future__ import annotations
 
@@ -48,6 +51,8 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--ntst", type=int, default=40)
     ap.add_argument("--ds-max", type=float, default=0.3)
+    ap.add_argument("--cases", default="steep2:0.01,dry:0.01,dry:0.002",
+                    help="friction law:damping ratio pairs (dry:0.002 is issue 10's case that did not finish)")
     a = ap.parse_args(argv)
     from mtb_mbs.model.params import load_params
     from mtb_mbs.reduced import make_model
@@ -59,17 +64,22 @@ def main(argv=None):
           f"{os.getloadavg()[2]:.2f}  (cores: {os.cpu_count()})")
     print(f"{'case':>12} {'pts':>5} {'wall_s':>7} {'cpu_s':>7} {'first_s':>7} {'ms/pt':>6} "
           f"{'x AUTO':>6} {'jac':>5} {'solves':>6}  end")
-    for ch in ("steep2", "dry"):
+    for case in a.cases.split(","):
+        ch, zeta = case.split(":")[0], float(case.split(":")[1])
         # the reference damping ζ = 1 %: on the re-calibrated reference brake (pivot lever 0.337 m) the
         # minimal model has its Hopf pair there (dry 18.98/4.12, steep2 15.06/1.60 km/h); the ζ = 0.2 %
         # of issue 10 belonged to the former reference (at 0.2 % steep2's lower Hopf point is now
         # below 0.5 km/h)
         model = make_model("minimal", load_params(overrides={"friction.characteristic": ch,
-                                                             "damping.modal_damping_ratio": ZETA}))
+                                                             "damping.modal_damping_ratio": zeta}))
         pb = ContinuationProblem.velocity(model)
         eq = continue_equilibria(pb, 30 * KMH, 0.5 * KMH,
                                  ContinuationOptions(ds=0.2, ds_max=1.0, progress=False))
-        h_hi, h_lo = sorted(eq.of("H"), key=lambda h: -h.param)
+        hopf = sorted(eq.of("H"), key=lambda h: -h.param)
+        if len(hopf) != 2:
+            print(f"{ch + f' {100 * zeta:g}%':>12} skipped: {len(hopf)} Hopf points in 30 -> 0.5 km/h, not a pair")
+            continue
+        h_hi, h_lo = hopf
         o = ContinuationOptions(ds=min(0.5, a.ds_max), ds_max=a.ds_max, max_steps=5000, p_min=0.1, progress=False,
                                 max_wall_s=60.0)
 
@@ -82,7 +92,7 @@ def main(argv=None):
         end = cb.of("H")
         ok = cb.stop_reason.startswith("amplitude") and end and abs(end[0].param - h_lo.param) < 0.05 * KMH
         ms = 1e3 * wall / len(cb)
-        print(f"{ch + f' {100 * ZETA:g}%':>12} {len(cb):5d} {wall:7.3f} {cpu:7.3f} {first:7.3f} {ms:6.2f} "
+        print(f"{ch + f' {100 * zeta:g}%':>12} {len(cb):5d} {wall:7.3f} {cpu:7.3f} {first:7.3f} {ms:6.2f} "
               f"{ms / AUTO_MS_PER_POINT:6.2f} {cb.stats['rhs_jacobian_calls']:5d} "
               f"{cb.stats['linear_solves']:6d}  "
               + (f"H {end[0].param / KMH:.4f} km/h (sweep {h_lo.param / KMH:.4f})" if ok
