@@ -295,3 +295,6 @@ def test_cli_dry_low_damping_continuation_finishes(capsys, tmp_path):
     assert abs(c["v_kmh"][0] - hopf[1]) < 0.05 and abs(c["special_points"][-1]["v_kmh"] - hopf[0]) < 0.05
     assert len(c["v_kmh"]) >= 50 and all(c["stable"][:-1])
     assert (tmp_path / "continuation_minimal.png").stat().st_size > 10_000
+    from mtb_mbs.report.plots import read_plot_meta
+    footer = read_plot_meta(tmp_path / "continuation_minimal.png")["footer"]     # like every stability plot
+    assert "damping.modal_damping_ratio" in footer and "dry" in footer

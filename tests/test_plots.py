@@ -186,3 +186,27 @@ def test_supply_plot_shows_the_controller_and_the_voltage_limit(tmp_path):
     assert labels[:3] == ["source voltage [V]", "control offset Δu [V]", "P_supply [kW]"] and "P_control [W]" in labels
     assert m["axes"][0]["ylim"][1] >= 220.0 and m["axes"][0]["ylim"][0] <= -220.0
     assert "anti-phase" in m["axes"][0]["title"] and m["footer"].startswith("scenario synthetic_braking")
+
+
+def test_a_long_footer_is_wrapped_inside_the_figure(tmp_path):
+    """Every override is named (issue 12): a long list wraps onto more lines instead of running off the
+    right edge, and the axes keep clear of it."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from mtb_mbs.report.plots import save_png
+
+    footer = "stability, scenario critical_braking; " + "; ".join(
+        f"friction.custom.parameter_{i}={0.001 * i:.3f}" for i in range(40))
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    ax.plot([0, 1], [0, 1])
+    ax.set_xlabel("v (km/h)")
+    save_png(fig, tmp_path / "f.png", footer)
+    r = fig.canvas.get_renderer()
+    text = fig.texts[-1]
+    box = text.get_window_extent(r)
+    assert box.x0 >= 0 and box.x1 <= fig.bbox.x1 and text.get_text().count("\n") >= 3
+    assert " ".join(text.get_text().split()) == " ".join(footer.split())          # nothing lost in wrapping
+    assert ax.xaxis.label.get_window_extent(r).y0 > box.y1                      # the x label stays above it
+    plt.close(fig)

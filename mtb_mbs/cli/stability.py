@@ -376,9 +376,6 @@ def _stability(args, p, out_dir, label: str = "") -> int:
         atomic_write_text(out_dir / "stability.json", json.dumps(res, indent=1))
         res["plots"] = [Path(x).name for x in plot(res, out_dir, label)]
         if branches:
-            label = ", ".join([f"friction {p.friction.characteristic}"]
-                              + (([f"scenario {Path(args.scenario).name}"]) if args.scenario else [])
-                              + list(args.set))
             res["plots"].append(Path(plot_continuation(branches, out_dir, args.model, label)).name)
     if res.get("skipped_v_kmh"):
         from mtb_mbs.cli.common import note
@@ -520,9 +517,10 @@ def plot_continuation(branches: dict, out_dir: Path, model_name: str, label: str
         br.plot(ax, label=kind)
     ax.set_ylabel(f"{branches['equilibria'].measure_name}: equilibrium; cycles max/min")
     ax.legend(fontsize=8)
-    ax.set_title(f"{model_name} model: continuation ({label})", fontsize=9)
+    ax.set_title(f"{model_name} model: continuation in v", fontsize=9)
+    from mtb_mbs.report.plots import save_png
+
     path = Path(out_dir) / f"continuation_{model_name}.png"
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_png(fig, path, label)            # the footer names the scenario, overrides and options
     plt.close(fig)
     return path

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from mtb_mbs.output.atomic import atomic_write_bytes
+from mtb_mbs.output.figures import place_footer
 from mtb_mbs.report.labels import summary_label
 from mtb_mbs.report.signals import envelope
 
@@ -71,8 +72,7 @@ def no_offset(ax, which: str = "y") -> None:
 
 def save_png(fig, path: Path, footer: str, extra: dict | None = None, dpi: int = 110) -> Path:
     """Footer, tight layout, metadata text chunk, atomic write; closes nothing (caller owns fig)."""
-    fig.text(0.005, 0.004, footer, fontsize=6.5, color="0.25", ha="left", va="bottom")
-    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    place_footer(fig, footer)
     meta = {"footer": footer, "axes": axes_meta(fig), **(extra or {})}
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, metadata={PLOT_META_KEY: json.dumps(meta)})

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 from mtb_mbs.output.atomic import atomic_write_bytes
+from mtb_mbs.output.figures import place_footer
 from mtb_mbs.validation.cases import HOPF_VARIANTS
 from mtb_mbs.validation.chain import ChainResult
 from mtb_mbs.validation.runner import ValidationReport
@@ -51,8 +52,7 @@ def _save_fig(fig, path: Path, footer: str = "") -> None:
     import io
 
     if footer:
-        fig.text(0.005, 0.004, footer, fontsize=6.5, color="0.25", ha="left", va="bottom")
-        fig.tight_layout(rect=(0, 0.03, 1, 1))
+        place_footer(fig, footer)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     atomic_write_bytes(path, buf.getvalue())

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mtb_mbs.output.figures import place_footer
 from mtb_mbs.report.animation.scene import (amplified, AnimationInputError, beam_centerline,
                                             beam_specs, COLOR_MODES, corner_world_poses,
                                             default_scale, FPS_RANGE, load_results, _check_scale,
@@ -248,7 +249,7 @@ def contact_sheet(results_dir, out_png=None, t0=None, t1=None, scale=None, n_fra
         legend = f"element colour: stick (green) if |v_rel| < {crange[1]:.3g} m/s, slip (red)"
     what = "vibration about the window mean" if amplify == "vibration" else "displacement"
     fig.suptitle(f"{what} amplified x{scale:.3g}; {legend}", fontsize=10)
-    fig.text(0.005, 0.004, res.label, fontsize=6.5, color="0.25", ha="left", va="bottom")
+    place_footer(fig, res.label, layout=False)
     if color_by == "normal_force" and crange[1] > 0:
         from matplotlib import colormaps
         from matplotlib.cm import ScalarMappable
