@@ -80,3 +80,43 @@ def test_one_orbit_against_a_long_exudyn_simulation(params, branch):
     T, A = oscillation_of(t, X[:, PSI[0]], n_periods=10)       # the last 10 of ≈ 54 periods
     assert abs(T / o.period_s - 1) <= 1e-3
     assert abs(A / cb.amplitude[-1] - 1) <= 1e-2
+
+
+@pytest.mark.slow
+def test_quasi_periodic_attractor_where_the_cycles_are_unstable(params):
+    """Paper D's quasi-periodic motion, on the full model (docs/model.md §6.4): at 10 km/h, inside the
+    unstable window and where the cycle branch is unstable (docs §6.4: a real multiplier > 1), the motion started
+    from the unstable equilibrium with a small corner-yaw kick settles on an attractor whose Poincaré
+    section Σ = {ψ_3 = mean, ψ̇_3 > 0} is one closed curve (stability.poincare.classify): neither a
+    fixed point (a stable cycle) nor a periodic-k set. Derived checks besides the classification:
+    the fast motion is the corner-yaw mode (the return time of Σ near the linear mode's period at
+    this velocity: within 10 %, the large amplitude detunes it), the attractor is stationary (both
+    halves of the record span the same section within 5 %), and the section is not a point cloud of
+    the fast oscillation alone: it spans a lateral excursion (y_1) comparable to the whole record's.
+    The compiled RODAS4 integrator (tests/test_rodas4.py: same model core as the Exudyn assembly)
+    makes the 50 s record affordable (≈ 10 s wall); the attractor is approached slowly (the lateral
+    excursion grows by 10 % between 10 and 30 s), so only the last 15 s are classified."""
+    from mtb_mbs.postcritical.full import section
+    from mtb_mbs.stability.poincare import classify
+
+    s = FullSystem(params)
+    v = 10.0 * KMH
+    x_eq = s.steady_state(v)
+    lam = np.linalg.eigvals(s.jacobian(x_eq, v))
+    osc = lam[np.abs(lam.imag) > 2 * np.pi * 20.0]
+    crit = osc[np.argmax(osc.real)]
+    assert crit.real > 0 and abs(abs(crit.imag) / (2 * np.pi) - 28.0) < 2.0     # the corner-yaw pair is unstable
+    x0 = np.array(x_eq, float)
+    x0[PSI[0]] += 1e-4
+    sc = constant_velocity_scenario(10.0, 50.0, params=params, method="RODAS4", rtol=1e-6, atol=1e-9,
+                                    max_step_s=5e-3, output_rate_hz=2000.0)
+    t, X, _, _ = run_from(sc, x0)
+    late = t > 35.0                      # the lateral excursion still creeps (by < 1 %) until ≈ 30 s
+    P, tc = section(t[late], X[late])
+    assert classify(P[:, [1, 13]]) == "quasi-periodic (closed curve)"
+    f_return = 1.0 / np.mean(np.diff(tc))
+    assert abs(f_return / (abs(crit.imag) / (2 * np.pi)) - 1.0) < 0.10
+    half = len(P) // 2
+    span = lambda Q: np.ptp(Q[:, [1, 13]], axis=0)                               # noqa: E731
+    np.testing.assert_allclose(span(P[:half]), span(P[half:]), rtol=0.05)
+    assert span(P)[0] > 0.5 * np.ptp(X[late, 1])
