@@ -17,7 +17,7 @@ solves) and the load average: on a shared machine the wall time is inflated
 by the other processes; the CPU time of this process is the quieter number
 (both are judged against the targets).
 
-    python benchmarks/bench_cycle_continuation.py [--repeat 3] [--ntst 40] [--ds-max 0.3] [--cases steep2:0.01,dry:0.01,dry:0.002]
+    python benchmarks/bench_cycle_continuation.py [--repeat 3] [--ntst 40] [--ds-max 0.3] [--cases steep2:0.01,dry:0.01,dry:0.002:0.6]
 
 (dry at 0.2 % spans 28.6 -> 0.7 km/h: 595 points with --ds-max 0.3, 312 with 0.6)
 """
@@ -51,8 +51,9 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--ntst", type=int, default=40)
     ap.add_argument("--ds-max", type=float, default=0.3)
-    ap.add_argument("--cases", default="steep2:0.01,dry:0.01,dry:0.002",
-                    help="friction law:damping ratio pairs (dry:0.002 is issue 10's case that did not finish)")
+    ap.add_argument("--cases", default="steep2:0.01,dry:0.01,dry:0.002:0.6",
+                    help="law:damping ratio[:ds_max] (dry:0.002 is issue 10's case that did not finish; its "
+                         "branch spans 28.6 -> 0.7 km/h, so a larger step still gives > 300 points)")
     a = ap.parse_args(argv)
     from mtb_mbs.model.params import load_params
     from mtb_mbs.reduced import make_model
@@ -65,7 +66,9 @@ def main(argv=None):
     print(f"{'case':>12} {'pts':>5} {'wall_s':>7} {'cpu_s':>7} {'first_s':>7} {'ms/pt':>6} "
           f"{'x AUTO':>6} {'jac':>5} {'solves':>6}  end")
     for case in a.cases.split(","):
-        ch, zeta = case.split(":")[0], float(case.split(":")[1])
+        fields = case.split(":")
+        ch, zeta = fields[0], float(fields[1])
+        ds_max = float(fields[2]) if len(fields) > 2 else a.ds_max
         # the reference damping ζ = 1 %: on the re-calibrated reference brake (pivot lever 0.337 m) the
         # minimal model has its Hopf pair there (dry 18.98/4.12, steep2 15.06/1.60 km/h); the ζ = 0.2 %
         # of issue 10 belonged to the former reference (at 0.2 % steep2's lower Hopf point is now
@@ -80,7 +83,7 @@ def main(argv=None):
             print(f"{ch + f' {100 * zeta:g}%':>12} skipped: {len(hopf)} Hopf points in 30 -> 0.5 km/h, not a pair")
             continue
         h_hi, h_lo = hopf
-        o = ContinuationOptions(ds=min(0.5, a.ds_max), ds_max=a.ds_max, max_steps=5000, p_min=0.1, progress=False,
+        o = ContinuationOptions(ds=min(0.5, ds_max), ds_max=ds_max, max_steps=5000, p_min=0.1, progress=False,
                                 max_wall_s=60.0)
 
         def run():
