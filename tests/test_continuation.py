@@ -238,6 +238,7 @@ def test_hopf_point_in_the_last_step_before_the_window_end():
     hs = sorted(eq.of("H"), key=lambda h: -h.param)
     ref = find_hopf_points(m, v_max_kmh=40, v_min_kmh=0.5, n=120)
     assert len(hs) == len(ref) == 2
+    assert eq.param[-2] > hs[-1].param > eq.param[-1]        # the case of the test: H inside the last step
     for h, r in zip(hs, ref):
         assert abs(h.param - r.v_v) / KMH < 0.01
         assert abs(eigen_analysis(m, h.param).crit_real) < 1e-4

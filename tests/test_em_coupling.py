@@ -41,7 +41,7 @@ def test_em_coupling_energy_equals_the_two_magnet_branch_closed_form(G):
     """ΔE_EM = Σ_branches Σ_{k∈b} π μ ℓ_k K_φ,k α̂_k φ̂_k cos η_k (thesis Eq. 5's first term: the friction force
     −μ δF_N against the contacts' longitudinal velocity −ℓ α̇, K_φ = Σ_e ∂F_z,e/∂φ = 2 F_z/φ), with each magnet's
     amplitude ratio φ̂/α̂ and phase η from the full model's mode, equals the full model's energy split term
-    em_coupling at constant μ (no falling-friction input), and so does its share of the structural damping."""
+    em_coupling at constant μ (no falling-friction input)."""
     fs, v, x0, A, e = _mode(G)
     en = energy_linear_mode(fs, v, e, coord=2)                   # 1 mrad yaw of corner 1
     assert abs(en.terms["falling_friction"]) < 1e-6 * abs(en.terms["structural_damping"])
@@ -60,8 +60,6 @@ def test_em_coupling_energy_equals_the_two_magnet_branch_closed_form(G):
             E += np.pi * MU * ell * K_phi * alpha[k] * (ratio[k] * alpha[k]) * np.cos(np.radians(phase[k]))
     assert en.terms["em_coupling"] > 0
     assert en.terms["em_coupling"] == pytest.approx(E, rel=0.01)
-    share = en.terms["em_coupling"] / -en.terms["structural_damping"]
-    assert share == pytest.approx(E / -en.terms["structural_damping"], rel=0.01)
 
 
 def _reluctance_modulation(fs, A, v, x0, e):

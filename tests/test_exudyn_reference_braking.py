@@ -59,7 +59,14 @@ def test_reference_braking_is_stable_and_says_so():
     # after the current shutdown the attraction vanishes and the brake force decays
     t_off = sc.manoeuvre.current_shutdown_s
     assert Fb[-1] < 0.2 * Fb[np.searchsorted(r["t"], t_off) - 1]
-    assert s["contact_work_on_frame_J"] == pytest.approx(r["E_mech"][-1])
+    # the summary's contact work obeys the work-energy balance of the frame, W_contact = Δ(T + V) + ∫q̇ᵀDq̇ dt
+    # (thesis Eq. 4; trapezoidal integration on the 1 kHz output grid: 2 % of the largest term, measured 0.5 %)
+    m, t = res.model, r["t"]
+    T, V, Pd = m.energies(r["q"].reshape(t.size, 12), r["qd"].reshape(t.size, 12))
+    W_d = float(np.sum(0.5 * (Pd[1:] + Pd[:-1]) * np.diff(t)))
+    rhs = (T[-1] + V[-1]) - (T[0] + V[0]) + W_d
+    scale = max(abs(rhs), W_d, abs(V[-1] - V[0]))
+    assert scale > 1.0 and abs(s["contact_work_on_frame_J"] - rhs) < 0.02 * scale
 
 
 @pytest.mark.slow

@@ -145,7 +145,9 @@ def test_second_asymmetric_is_the_calibrated_corner_yaw_mode(attracted):
     assert sp["track rods"] + sp["connecting beams"] > 0.5 and sp["bending"] > 0.5
     piv = mode_pivots(attracted, i)                             # pivots on the magnets or their brackets
     assert np.all(np.hypot(piv[:, 0], piv[:, 1]) < F0.magnet_length_m / 2)
-    # the kinetic energy is that of a rotation about the pivot: yaw I ψ² against m |r_P|² ψ²
+    # consistency of the two descriptions (an identity by the pivot's definition r_P = (x/ψ, −y/ψ), not a
+    # physics check; that is the pivot bound above): the kinetic energy is that of a rotation about the
+    # pivot, yaw I ψ² against m |r_P|² ψ²
     m, I = F0.magnet_mass_kg, F0.magnet_yaw_inertia_kgm2
     r2 = np.sum(piv**2, axis=1).mean()
     assert attracted.yaw_fraction[i] == pytest.approx(I / (I + m * r2), rel=1e-6)
