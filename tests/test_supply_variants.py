@@ -256,3 +256,29 @@ def test_current_regulated_supply_in_the_time_simulation(tmp_path, method):
     _, g = cc.steady_conductances(sc.params.supply)
     np.testing.assert_allclose(i, np.broadcast_to(g * 110.0, i.shape), rtol=1e-6)
     np.testing.assert_allclose(res.rows["u_source"], 110.0, rtol=1e-6)
+
+
+@pytest.mark.parametrize("wiring", ["series_branches", "individual"])
+def test_brake_frame_model_with_a_current_regulated_supply(wiring):
+    """The brake frame model carries the chopper's loop states too (n = 8 + 4 fluxes + 2 per source):
+    its steady state is the voltage-fed one (the loop holds the design current; the variants change
+    the dynamics only), its exact Jacobian equals central differences of its right-hand side, and
+    the eigen-analysis runs on all n states (it used to fail reshaping 16 states into 12)."""
+    from mtb_mbs.reduced import make_model
+    from mtb_mbs.stability import eigen_analysis
+
+    u = {"series_branches": 110.0, "individual": 110.0 / 14.0 * 7.0}[wiring]
+    over = {"friction.characteristic": "contaminated", "supply.wiring": wiring, "supply.u_B_V": u}
+    m = make_model("frame", load_params(overrides={**over, "supply.regulation": "current"}))
+    m0 = make_model("frame", load_params(overrides=over))
+    assert m.n_state == 12 + 2 * cc.n_sources(m.params.supply)
+    v = 10 / 3.6
+    x, x0 = m.steady_state(v), m0.steady_state(v)
+    np.testing.assert_allclose(x[:12], x0, rtol=1e-8, atol=1e-14)
+    A = m.jacobian(x, v)
+    s = np.maximum(np.abs(x), 1e-3)
+    Afd = np.column_stack([(m.rhs(0.0, x + h, v) - m.rhs(0.0, x - h, v)) / (2 * h[j])
+                           for j, h in enumerate(np.diag(1e-6 * s))])
+    assert np.abs(A - Afd).max() < 1e-5 * np.abs(A).max()
+    e = eigen_analysis(m, v)
+    assert e.eigvals.size == m.n_state

@@ -31,7 +31,7 @@ from mtb_mbs.stability.steady import quasi_steady_state
 
 
 class BrakeFrameModel(SteadyStateCache):
-    """See module docstring.  ``rhs`` is vectorized: x (12,) or (12, N)."""
+    """See module docstring.  ``rhs`` is vectorized: x (n,) or (n, N), n = n_state = 8 + n_el."""
 
     n_mech = 4
     flux_index = None          # four fluxes: quarter-model control does not apply
@@ -87,7 +87,7 @@ class BrakeFrameModel(SteadyStateCache):
         return ev
 
     def evaluate(self, X, v_v, u_B=None):
-        """model.core.evaluate of the full circuit for one state (12,)."""
+        """model.core.evaluate of the full circuit for one state (n_state,)."""
         x = np.asarray(X, float).reshape(self.n_state)
         q = (self.T @ x[0:4]).reshape(4, 3)
         qd = (self.T @ x[4:8]).reshape(4, 3)
@@ -110,39 +110,42 @@ class BrakeFrameModel(SteadyStateCache):
         return out.reshape(x.shape)
 
     def rhs_jacobian_batch(self, X, v_v, u_B=None):
-        """(ẋ (12, K), A = ∂ẋ/∂x (K, 12, 12), ∂ẋ/∂v_v (12, K)) at K states X (12, K), exact:
-        per state ``model.core.rates_and_jacobian`` of the full circuit (columns q, q̇, φ, v_v,
+        """(ẋ (n, K), A = ∂ẋ/∂x (K, n, n), ∂ẋ/∂v_v (n, K)) at K states X (n, K), n = 8 + n_el (the
+        fluxes and, with a current-regulated supply, the loop states), exact: per state
+        ``model.core.rates_and_jacobian`` of the full circuit (columns q, q̇, electrical state, v_v,
         u_B) mapped by q = T β, q̇ = T β̇:
-        ∂β̈/∂(β, β̇, φ, v) = I⁻¹ (Tᵀ Q_q T − δ⁻¹, Tᵀ Q_q̇ T − D, Tᵀ Q_φ, Tᵀ Q_v),
-        ∂φ̇/∂(β, β̇, φ, v) = (φ̇_q T, φ̇_q̇ T, φ̇_φ, φ̇_v)."""
-        X = np.asarray(X, dtype=float).reshape(12, -1)
+        ∂β̈/∂(β, β̇, z, v) = I⁻¹ (Tᵀ Q_q T − δ⁻¹, Tᵀ Q_q̇ T − D, Tᵀ Q_z, Tᵀ Q_v),
+        ∂ż/∂(β, β̇, z, v) = (ż_q T, ż_q̇ T, ż_z, ż_v)."""
+        n, ne = self.n_state, self.n_el
+        X = np.asarray(X, dtype=float).reshape(n, -1)
         K = X.shape[1]
         u = self.u_B0_V if u_B is None else float(u_B)
         T, Ii = self.T, self.I_inv
-        F = np.empty((12, K))
-        A = np.zeros((K, 12, 12))
-        Fv = np.zeros((12, K))
+        F = np.empty((n, K))
+        A = np.zeros((K, n, n))
+        Fv = np.zeros((n, K))
+        z = slice(24, 24 + ne)                                      # electrical columns of J
         for k in range(K):
             x = X[:, k]
-            Q, phidot, J = mc.rates_and_jacobian(self.core, (T @ x[0:4]).reshape(4, 3),
-                                                 (T @ x[4:8]).reshape(4, 3), x[8:12], float(v_v), u)
+            Q, zdot, J = mc.rates_and_jacobian(self.core, (T @ x[0:4]).reshape(4, 3),
+                                               (T @ x[4:8]).reshape(4, 3), x[8:], float(v_v), u)
             F[0:4, k] = x[4:8]
             F[4:8, k] = Ii @ (T.T @ Q.reshape(12) - self.D @ x[4:8] - self.K @ x[0:4])
-            F[8:12, k] = phidot
+            F[8:, k] = zdot
             A[k, 0:4, 4:8] = np.eye(4)
             A[k, 4:8, 0:4] = Ii @ (T.T @ J[:12, 0:12] @ T - self.K)
             A[k, 4:8, 4:8] = Ii @ (T.T @ J[:12, 12:24] @ T - self.D)
-            A[k, 4:8, 8:12] = Ii @ (T.T @ J[:12, 24:28])
-            A[k, 8:12, 0:4] = J[12:16, 0:12] @ T
-            A[k, 8:12, 4:8] = J[12:16, 12:24] @ T
-            A[k, 8:12, 8:12] = J[12:16, 24:28]
-            Fv[4:8, k] = Ii @ (T.T @ J[:12, 28])
-            Fv[8:12, k] = J[12:16, 28]
+            A[k, 4:8, 8:] = Ii @ (T.T @ J[:12, z])
+            A[k, 8:, 0:4] = J[12:, 0:12] @ T
+            A[k, 8:, 4:8] = J[12:, 12:24] @ T
+            A[k, 8:, 8:] = J[12:, z]
+            Fv[4:8, k] = Ii @ (T.T @ J[:12, 24 + ne])
+            Fv[8:, k] = J[12:, 24 + ne]
         return F, A, Fv
 
     def jacobian(self, x, v_v, u_B=None):
-        """A = ∂ẋ/∂x (12, 12) at one state, exact (:meth:`rhs_jacobian_batch`)."""
-        return self.rhs_jacobian_batch(np.asarray(x, dtype=float).reshape(12, 1), v_v, u_B)[1][0]
+        """A = ∂ẋ/∂x (n, n) at one state, exact (:meth:`rhs_jacobian_batch`)."""
+        return self.rhs_jacobian_batch(np.asarray(x, dtype=float).reshape(self.n_state, 1), v_v, u_B)[1][0]
 
     def steady_state(self, v_v, x_guess=None):
         v = check_velocity(v_v)
@@ -152,7 +155,7 @@ class BrakeFrameModel(SteadyStateCache):
 
     # -- analysis hooks ------------------------------------------------------
     def power_terms(self, X, v_v):
-        """Mechanical power split (thesis Eq. 4/5) for states X (N, 12),
+        """Mechanical power split (thesis Eq. 4/5) for states X (N, n_state),
         summed over the four corners."""
         X = np.atleast_2d(X)
         N = X.shape[0]
