@@ -279,6 +279,18 @@ def test_control_refuses_the_compiled_solver_and_current_regulation(tmp_path):
     f.write_text('[params]\nsupply.regulation = "current"\n[control]\nstrategy = "constant-force"\n')
     with pytest.raises(ParameterError, match="supply.regulation = 'current'"):
         load_scenario(f)
+    # the law clips u_B + Δu to ±U_max: a limit below u_B would silently lower the supply voltage
+    f.write_text('[params]\nsupply.voltage_limit_V = 100.0\n[control]\nstrategy = "constant-force"\n')
+    with pytest.raises(ParameterError, match=r"supply.voltage_limit_V = 100: .* \(supply.u_B_V = 110, 1e4\]"):
+        load_scenario(f)
+
+
+def test_control_design_refuses_a_voltage_limit_without_headroom():
+    from mtb_mbs.mbs.full_system import FullSystem
+
+    fs = FullSystem(load_params(overrides={"supply.voltage_limit_V": 110.0}))
+    with pytest.raises(ControlError, match="supply.voltage_limit_V = 110"):
+        fc.design(fs, 10 / 3.6, "constant-force")
 
 
 def test_cli_stability_full_model_with_control(capsys):

@@ -60,6 +60,12 @@ def _require_voltage(fs: FullSystem):
     if fs.core.supply.regulation != "voltage":
         raise ControlError("active control acts on the source voltages; supply.regulation = 'current' leaves them to "
                            "the chopper's current loop (use supply.regulation = 'voltage')")
+    sup = fs.core.supply
+    if not sup.voltage_limit_V > sup.u_B_V:
+        # the law clips u_B + Δu to ±U_max: a limit at or below u_B would lower the supply voltage at every
+        # step, away from the steady state the gains are designed about
+        raise ControlError(f"supply.voltage_limit_V = {sup.voltage_limit_V:g}: with active control it must be in "
+                           f"(supply.u_B_V = {sup.u_B_V:g}, 1e4] V (headroom for the control offsets)")
 
 
 def velocity_map(fs: FullSystem, x0) -> np.ndarray:

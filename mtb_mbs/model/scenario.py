@@ -264,6 +264,10 @@ def load_scenario(scenario: str | Path | None = None) -> Scenario:
             raise ParameterError(f"{ps}: control.strategy = '{ctl.strategy}' acts on the source voltages; "
                                  f"supply.regulation = '{params.supply.regulation}' leaves them to the chopper "
                                  "(allowed: 'voltage')")
+        if not params.supply.voltage_limit_V > params.supply.u_B_V:
+            raise ParameterError(f"{ps}: supply.voltage_limit_V = {params.supply.voltage_limit_V:g}: with "
+                                 f"control.strategy = '{ctl.strategy}' it must be in (supply.u_B_V = "
+                                 f"{params.supply.u_B_V:g}, 1e4] V (headroom for the control offsets)")
         if ctl.v_min_kmh >= man.initial_velocity_kmh:
             raise ParameterError(f"{ps}: control.v_min_kmh = {ctl.v_min_kmh:g}: must be < "
                                  f"manoeuvre.initial_velocity_kmh = {man.initial_velocity_kmh:g}")
