@@ -109,16 +109,30 @@ def test_output_path_that_is_a_file(tmp_path, capsys):
     assert target.read_text() == "not a directory" and _leftovers(target) == []
 
 
+#: the computation behind each command: replaced by a tripwire, so "before computing" is checked by
+#: what is called, not by how long it took
+COMPUTE = {"run": ("mtb_mbs.mbs.simulate", "run"), "stability": ("mtb_mbs.cli.stability", "_stability"),
+           "study": ("mtb_mbs.studies", "run_study"), "validate": ("mtb_mbs.validation", "run_validation")}
+
+
+def _tripwire(monkeypatch, command):
+    import importlib
+
+    def must_not_start(*a, **k):
+        raise AssertionError(f"{command}: the computation started before the output was checked")
+    mod, name = COMPUTE[command]
+    monkeypatch.setattr(importlib.import_module(mod), name, must_not_start)
+
+
 @pytest.mark.parametrize("cmd", [["stability", "--n", "3"], ["validate", "--quick"], ["study", "friction"],
                                  ["run", "--quiet"]])
-def test_every_output_option_is_checked_before_computing(cmd, tmp_path, capsys):
+def test_every_output_option_is_checked_before_computing(cmd, tmp_path, capsys, monkeypatch):
     blocker = tmp_path / "a_file"
     blocker.write_text("x")
-    t0 = time.perf_counter()
+    _tripwire(monkeypatch, cmd[0])
     assert main([*cmd, "-o", str(blocker / "out")]) == 4
     err = capsys.readouterr().err
     assert err.startswith("mtb-mbs: error: ") and f"'{blocker}' is a file, not a directory" in err
-    assert time.perf_counter() - t0 < 20.0          # refused at once, not after the computation
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
 
 
@@ -146,16 +160,18 @@ def test_read_only_directory(tmp_path, capsys):
         assert list(ro.iterdir()) == []
 
 
-def test_not_enough_room_is_refused_before_computing(tmp_path, capsys):
+def test_not_enough_room_is_refused_before_computing(tmp_path, capsys, monkeypatch):
     f = _scenario(tmp_path)
+    _tripwire(monkeypatch, "run")
     with _tmpfs(tmp_path / "small", "1m") as small:
-        if small is None:
-            pytest.skip("no tmpfs: the free-space pre-flight is tested in test_result_set.py")
-        t0 = time.perf_counter()
+        if small is None:                     # no mount rights: a file system with 1 kB free
+            import mtb_mbs.output.result_set as rs
+            monkeypatch.setattr(rs, "free_bytes", lambda path: 1000)
+            small = tmp_path / "small"
+            small.mkdir()
         assert main(["run", str(f), "-o", str(small / "out"), "--quiet"]) == 4
         err = capsys.readouterr().err
         assert "not enough free space on its file system" in err and "MB needed" in err
-        assert time.perf_counter() - t0 < 5.0               # refused before the simulation
         assert list(small.iterdir()) == []
 
 
