@@ -424,6 +424,15 @@ def test_simulation_per_sample_gives_the_share_of_growing_vibrations(tmp_path):
     assert d["probability"][0]["n_unstable"] == 0          # well damped: linearly stable at 20 km/h
     assert d["simulation"]["n"] == 2 and d["simulation"]["n_growing"] == 0
     assert d["simulation"]["ci_high"] < 1.0
+    # the count follows the simulations' verdicts: one of the two made to grow -> 1 of 2, Wilson interval
+    import copy
+    mixed = copy.deepcopy(res.variants)
+    sims = [r for r in mixed if isinstance(r.get("simulation"), dict)]
+    assert len(sims) == 2
+    sims[0]["simulation"]["vibrations_grow"] = True
+    m = P.montecarlo_summary(S.load_study(path), mixed)["designs"][0]["simulation"]
+    assert m["n_growing"] == 1 and m["p_growing"] == 0.5
+    assert (m["ci_low"], m["ci_high"]) == pytest.approx(P.wilson_interval(1, 2, 0.95))
 
 
 def test_growth_exponent_integrates_the_positive_growth_rate_exactly():
@@ -450,10 +459,13 @@ def test_growing_samples_are_a_subset_of_the_unstable_ones(tmp_path):
         g = d["growth"]
         assert g["deceleration_m_s2"] == 1.5 and g["n"] == d["n"]
         assert g["n_growing"] <= d["probability"][0]["n_unstable"]
-    rs = [r for r in res.variants if r["design"] == "ref" and r["status"] == "ok"]
-    lam = [P.growth_exponent(r["v_kmh"], r["max_real"], 1.5) for r in rs]
-    assert res.montecarlo["designs"][0]["growth"]["n_growing"] == sum(x > np.log(20.0) for x in lam)
-    assert any(x > 0 for x in lam)
+    strict = False                       # a design where the threshold ln 20 decides, not just Λ > 0
+    for d in res.montecarlo["designs"]:
+        rs = [r for r in res.variants if r["design"] == d["design"] and r["status"] == "ok"]
+        lam = np.array([P.growth_exponent(r["v_kmh"], r["max_real"], 1.5) for r in rs])
+        assert d["growth"]["n_growing"] == int(np.sum(lam > np.log(20.0))), d["design"]
+        strict |= 0 < d["growth"]["n_growing"] < int(np.sum(lam > 0))
+    assert strict
 
 
 @pytest.mark.slow
