@@ -220,7 +220,13 @@ def test_compiled_disturbance_equals_the_scenario_moments():
         full_fun(t, x, a0, f0)
         full_fun(t, x, a1, f1)
         m = sc.params.frame.magnet_mass_kg
-        expected = np.concatenate([np.zeros(12), ex.generalized_force(t) / np.tile([m, m, I], 4), np.zeros(4)])
+        # the law written out (model.disturbance docstring): M_k = a Σ_i sin(2π f_i t + φ_ki), a = M_rms √(2/n)
+        a = ex.yaw_moment_rms_Nm * np.sqrt(2.0 / ex.n_lines)
+        M = a * np.sin(2 * np.pi * ex.freq_hz * t + ex.phase_rad).sum(axis=1)
+        np.testing.assert_allclose(ex.moments(t), M, rtol=1e-12, atol=1e-12)
+        Qd = np.zeros(12)
+        Qd[2::3] = M
+        expected = np.concatenate([np.zeros(12), Qd / np.tile([m, m, I], 4), np.zeros(4)])
         np.testing.assert_allclose(f1 - f0, expected, rtol=1e-12, atol=1e-12)
         J, ft = np.empty((28, 28)), np.empty(28)
         full_jac(t, x, a1, J, ft)
@@ -229,3 +235,19 @@ def test_compiled_disturbance_equals_the_scenario_moments():
         full_fun(t + h, x, a1, fp)
         full_fun(t - h, x, a1, fm_)
         np.testing.assert_allclose(ft, (fp - fm_) / (2 * h), rtol=1e-5, atol=1e-6 * np.abs(ft).max())
+
+
+def test_disturbance_has_its_rms_and_band():
+    """Each corner's multisine has the stated RMS (Parseval: n lines of amplitude a = M_rms √(2/n)) and its
+    lines lie in the band, one per bin; the moments at an array of times are the scalar ones."""
+    from mtb_mbs.model.disturbance import Disturbance
+
+    d = Disturbance(yaw_moment_rms_Nm=2.0, band_low_hz=5.0, band_high_hz=60.0, n_lines=16, seed=3)
+    edges = np.linspace(5.0, 60.0, 17)
+    assert np.all((d.freq_hz >= edges[:-1]) & (d.freq_hz < edges[1:]))
+    t = np.linspace(0.0, 200.0, 400001)        # long record: the cross terms of distinct lines average out
+    M = d.moments(t)
+    assert M.shape == (t.size, 4)
+    np.testing.assert_allclose(np.sqrt(np.mean(M**2, axis=0)), 2.0, rtol=0.02)
+    np.testing.assert_allclose(M[12345], d.moments(t[12345]), rtol=0, atol=0)
+    assert not Disturbance().active and np.all(Disturbance().moments(1.0) == 0.0)

@@ -52,6 +52,7 @@ from exudyn.itemInterface import (
 from electromagnetics._jit import njit
 from mtb_mbs.model import core as mc
 from mtb_mbs.model.derived import frame_matrices
+from mtb_mbs.model.disturbance import multisine
 from mtb_mbs.mbs.feedback import GainSchedule, feedback_inputs_k, no_control
 
 _CUR = exu.ConfigurationType.Current
@@ -474,8 +475,20 @@ class MbsModel:
                 Q = self._rates(t, q, qd, phi, v, u)[0]
         dist = dr.disturbance
         if dist is not None:   # external yaw moments (scenario [excitation]), not part of the force cache
-            Q = Q + dist.generalized_force(t)
+            Q = Q + self._disturbance_force(dist, t)
         return Q
+
+    def _disturbance_force(self, dist, t) -> np.ndarray:
+        """The disturbance's moments as generalized forces (12,) at t: the compiled
+        ``model.disturbance.multisine`` on kernel arrays and buffers made once per Disturbance."""
+        buf = self.__dict__.get("_dist_buf")
+        if buf is None or buf[0] is not dist:
+            w, ph, a = dist.kernel_args
+            buf = self.__dict__["_dist_buf"] = (dist, w, ph, a, np.empty(4), np.zeros(12))
+        _, w, ph, a, m, Qd = buf
+        multisine(float(t), w, ph, a, m, False)
+        Qd[2::3] = m
+        return Qd
 
     def _ode2_jacobian(self, mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
         """Exact Jacobian of the user force for Exudyn's implicit and static solvers:

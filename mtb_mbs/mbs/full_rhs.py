@@ -28,6 +28,7 @@ import numpy as np
 
 from electromagnetics._jit import njit
 from mtb_mbs.model import core as mc
+from mtb_mbs.model.disturbance import multisine
 from mtb_mbs.model.derived import FrameMatrices, frame_matrices
 from mtb_mbs.stability.steady import SteadyStateError as ToolkitSteadyStateError
 
@@ -76,18 +77,13 @@ def _inputs(t, drv):
 
 
 @njit
-def _disturbance(t, dw, dph, da, minv, out, dout):
-    """The scenario's multisine yaw moments (model.disturbance) M_k = a Σ_i sin(ω_i t + φ_ki) added to
-    the ψ accelerations (out) and their time derivative to dout (∂f/∂t); nothing when there are no lines."""
+def _disturbance(t, dw, dph, da, minv, out, derivative):
+    """The scenario's multisine yaw moments (``model.disturbance.multisine``) added to the ψ
+    accelerations of out, or (derivative) their time derivative (∂f/∂t)."""
+    m = np.empty(4)
+    multisine(t, dw, dph, da[0], m, derivative)
     for k in range(4):
-        m = 0.0
-        dm = 0.0
-        for i in range(dw.size):
-            arg = dw[i] * t + dph[k, i]
-            m += math.sin(arg)
-            dm += dw[i] * math.cos(arg)
-        out[12 + 3 * k + 2] += da[0] * m * minv[3 * k + 2]
-        dout[12 + 3 * k + 2] += da[0] * dm * minv[3 * k + 2]
+        out[12 + 3 * k + 2] += m[k] * minv[3 * k + 2]
 
 
 @njit
@@ -100,7 +96,7 @@ def full_fun(t, x, args, out):
                                  x[12:24].copy().reshape((4, 3)), x[24:n].copy(), v, u)
     _assemble_rhs(x, Q.reshape(12), phidot, K, D, minv, fext, out)
     if dw.size:
-        _disturbance(t, dw, dph, da, minv, out, np.zeros(n))
+        _disturbance(t, dw, dph, da, minv, out, False)
 
 
 @njit
@@ -118,7 +114,7 @@ def full_jac(t, x, args, J, ft):
             J[i, j] = Jf[i, j]
         ft[i] = Jf[i, n] * drv[1]
     if dw.size:   # the disturbance depends on t only: ∂f/∂t
-        _disturbance(t, dw, dph, da, minv, np.zeros(n), ft)
+        _disturbance(t, dw, dph, da, minv, ft, True)
 
 
 def _u(u_B):
@@ -240,9 +236,8 @@ class FullModel:
             raise ValueError(f"friction law {type(self.core.law).__name__}: the compiled model needs a closed-form "
                              "law (stribeck, rational, exponential); tabulated laws run with the Exudyn solvers")
         if disturbance is not None and disturbance.active:
-            dw = np.ascontiguousarray(2 * np.pi * np.asarray(disturbance.freq_hz, dtype=float))
-            dph = np.ascontiguousarray(np.asarray(disturbance.phase_rad, dtype=float))
-            da = np.array([float(disturbance._a)])
+            dw, dph, a = disturbance.kernel_args
+            da = np.array([a])
         else:
             dw, dph, da = np.zeros(0), np.zeros((4, 0)), np.zeros(1)
         return (pk.geo, pk.par, pk.flags, self.K, self.D, self.minv, self.f_ext,

@@ -23,6 +23,30 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from electromagnetics._jit import njit
+
+
+@njit
+def multisine(t, w, phase, a, out, derivative):
+    """The one implementation of the law (module docstring): out[k] = a Σ_i sin(w_i t + φ_ki), or with
+    ``derivative`` its time derivative a Σ_i w_i cos(w_i t + φ_ki), k = 0..3, into the (4,) array out
+    (compiled: called from the Exudyn user force, the compiled RHS and the Jacobian of RODAS4 at every
+    stage)."""
+    for k in range(4):
+        s = 0.0
+        for i in range(w.size):
+            if derivative:
+                s += w[i] * math.cos(w[i] * t + phase[k, i])
+            else:
+                s += math.sin(w[i] * t + phase[k, i])
+        out[k] = a * s
+
+
+@njit
+def _multisine_times(ts, w, phase, a, out):
+    for j in range(ts.size):
+        multisine(ts[j], w, phase, a, out[j], False)
+
 
 class DisturbanceError(ValueError):
     """A disturbance parameter out of its allowed range."""
@@ -63,14 +87,18 @@ class Disturbance:
     def active(self) -> bool:
         return self.yaw_moment_rms_Nm > 0.0
 
-    def moments(self, t) -> np.ndarray:
-        """M_k(t) (4,) at a scalar t, or (len(t), 4) for an array of times."""
-        t = np.asarray(t, dtype=float)
-        arg = t[..., None, None] * self._w + self.phase_rad       # (..., 4, n)
-        return self._a * np.sin(arg).sum(axis=-1)
+    @property
+    def kernel_args(self) -> tuple:
+        """(w (n,), φ (4, n), a) for :func:`multisine`; no lines when inactive."""
+        if not self.active:
+            return np.zeros(0), np.zeros((4, 0)), 0.0
+        return (np.ascontiguousarray(self._w, dtype=float), np.ascontiguousarray(self.phase_rad, dtype=float),
+                float(self._a))
 
-    def generalized_force(self, t: float) -> np.ndarray:
-        """The moments as generalized forces on q = (x, y, ψ) per corner, (12,)."""
-        Q = np.zeros(12)
-        Q[2::3] = self.moments(float(t))
-        return Q
+    def moments(self, t) -> np.ndarray:
+        """M_k(t) (4,) at a scalar t, or (len(t), 4) for an array of times (:func:`multisine`)."""
+        w, ph, a = self.kernel_args
+        ts = np.ascontiguousarray(np.atleast_1d(np.asarray(t, dtype=float)).ravel())
+        out = np.empty((ts.size, 4))
+        _multisine_times(ts, w, ph, a, out)
+        return out[0] if np.ndim(t) == 0 else out.reshape(np.shape(t) + (4,))
