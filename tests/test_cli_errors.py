@@ -59,6 +59,10 @@ def test_argument_errors_have_the_one_error_style(argv, fragment, capsys):
     (["stability", "--n", "1"], "--n 1: must be an integer in [2, 5000]"),
     (["stability", "--cycle-at", "nan"], "--cycle-at nan"),
     (["run", "--max-output-gb", "nan", "--no-animation"], "--max-output-gb nan"),
+    (["stability", "--model", "full", "--n", "3", "--control", "anti-phase", "--gain", "1e300"],
+     "must be in [0, 1000] Wb/rad"),
+    (["stability", "--model", "minimal", "--n", "3", "--control", "anti-phase", "--gain", "1e300"],
+     "must be in [0, 1000] Wb/rad"),
 ])
 def test_nan_inf_and_absurd_velocities_name_the_option(argv, option, capsys):
     assert main(argv) == 2

@@ -31,6 +31,9 @@ from mtb_mbs.stability.steady import steady_state
 STRATEGIES = ("none", "constant-force", "anti-phase")
 
 
+GAIN_MAX_WB_PER_RAD = 1e3          # the same bound as the scenario key control.gain_Wb_per_rad
+
+
 class ControlError(ValueError):
     """Invalid control strategy, gain or model for control."""
 
@@ -40,9 +43,10 @@ def check_control(strategy: str, gain: float | None) -> float:
     if strategy not in STRATEGIES:
         raise ControlError(f"control = {strategy!r}; allowed: {', '.join(STRATEGIES)}")
     g = 0.0 if gain is None else float(gain)
-    if not np.isfinite(g) or g < 0:
-        raise ControlError(f"gain k = {gain!r} Wb/rad: the anti-phase gain k = φ̂/α̂ "
-                           "must be finite and >= 0 (a negative k feeds energy in)")
+    if not np.isfinite(g) or not 0.0 <= g <= GAIN_MAX_WB_PER_RAD:
+        raise ControlError(f"gain k = {gain!r} Wb/rad: the anti-phase gain k = φ̂/α̂ must be in "
+                           f"[0, {GAIN_MAX_WB_PER_RAD:g}] Wb/rad (a negative k feeds energy in; the reference "
+                           "magnet's whole flux is ≈ 0.07 Wb, so k ≫ 1 Wb/rad demands fluxes no coil can carry)")
     if strategy != "anti-phase" and gain not in (None, 0.0):
         raise ControlError(f"gain k = {gain} is only used with control 'anti-phase' "
                            f"(got control {strategy!r})")

@@ -136,7 +136,12 @@ def find_hopf_points(system, sweep: SweepResult | None = None, *,
             continue
         va, vb = sweep.v_v[j], sweep.v_v[j + 1]
         guess = sweep.x0[j]
-        g = lambda v: _eig_at(system, v, guess, jacobian).crit_real
+        def g(v):
+            r = _eig_at(system, v, guess, jacobian).crit_real
+            if not np.isfinite(r):
+                raise VelocityError(f"v = {v / KMH:.4g} km/h: the critical eigenvalue is not finite while "
+                                    "refining a Hopf point (the linearization there is not finite)")
+            return r
         v_h = brentq(g, min(va, vb), max(va, vb), xtol=0.2 * tol_kmh * KMH)
         e = _eig_at(system, v_h, guess, jacobian)
         kind = "loss" if a < 0 < b else "regain"   # braking: v decreases
