@@ -358,3 +358,20 @@ def test_ctrl_c_inside_a_native_callback_is_an_interrupt(capsys):
     assert run_command(argparse.Namespace(func=cmd)) == 130
     err = capsys.readouterr().err
     assert err.strip() == "mtb-mbs: interrupted" and "Traceback" not in err
+
+
+@pytest.mark.parametrize("kind", ["foreign", "run"])
+def test_study_never_writes_into_another_directory(kind, tmp_path, capsys, monkeypatch):
+    """`study -o DIR` resumes in its own results directory only: a directory of other files, or a run's
+    result set (MANIFEST.json), is refused before anything runs and left byte for byte as it was."""
+    target = tmp_path / "target"
+    target.mkdir()
+    (target / "summary.json").write_text('{"precious": 1}')
+    if kind == "run":
+        (target / "MANIFEST.json").write_text('{"kind": "run"}')
+    before = {p.name: p.read_bytes() for p in target.iterdir()}
+    _tripwire(monkeypatch, "study")
+    assert main(["study", "friction", "-o", str(target), "--no-progress"]) == 4
+    err = capsys.readouterr().err
+    assert "is not a study's results directory" in err and "Traceback" not in err
+    assert {p.name: p.read_bytes() for p in target.iterdir()} == before

@@ -125,6 +125,33 @@ def mc_table(res) -> str:
     return "\n".join(lines)
 
 
+def _is_study_dir(out: Path) -> bool:
+    """A study's results directory: its variant files, or a summary.json written by a study; never
+    a run/stability/validate result set (those carry a MANIFEST.json)."""
+    import json
+
+    from mtb_mbs.output import MANIFEST
+
+    if (out / MANIFEST).exists():
+        return False
+    if (out / "variants").is_dir():
+        return True
+    try:
+        return "study" in json.loads((out / "summary.json").read_text())
+    except (OSError, ValueError, TypeError):
+        return False
+
+
+def _check_study_target(out: Path) -> None:
+    """A study writes (and resumes) into an empty directory or its own, never into another one."""
+    from mtb_mbs.output import OutputError
+
+    if out.is_dir() and any(out.iterdir()) and not _is_study_dir(out):
+        raise OutputError(f"study results '{out}': exists, is not empty and is not a study's results "
+                          "directory (no variants/, or a result set of another command); choose a new or "
+                          "empty directory (nothing was changed)")
+
+
 def cmd_study(args) -> int:
     from mtb_mbs.model.params import ParameterError
     from mtb_mbs.studies import StudyInterrupted, load_study, run_study
@@ -145,6 +172,7 @@ def cmd_study(args) -> int:
         note(n)
     out = Path(args.output) if args.output else Path("out") / f"study_{st.name}"
     check_output_dir(out, 1_000_000 + 200_000 * len(st.variants), what="study results")
+    _check_study_target(out)
     try:
         with DirectoryLock(out, "study results"):   # two studies into one directory cannot mix
             res = run_study(st, out, progress=not (args.no_progress or args.json), force=args.force,
