@@ -334,3 +334,22 @@ def test_closed_loop_critical_braking_suppresses_the_vibration(tmp_path):
     assert not ctl["voltage_limit_reached"]
     assert 0 < ctl["control_power_rms_W"] < 0.01 * s["supply"]["power_mean_W"]
     assert s["supply"]["power_mean_W"] == pytest.approx(4 * 7.857 ** 2 * 7.0, rel=0.01)   # 4 coils, R_c + R_w
+
+
+def test_stability_takes_the_scenarios_control_and_says_so(capsys):
+    """`stability --scenario S` analyses the closed loop S declares ([control]) with a note, unless the
+    command line gives --control; other models are analysed open loop with a note (not silently)."""
+    import json
+
+    from mtb_mbs.cli import main
+
+    base = ["stability", "--n", "3", "--scenario", "critical_braking_control", "--json"]
+    assert main([*base, "--model", "full"]) == 0
+    out = capsys.readouterr()
+    assert json.loads(out.out)["control"] == "anti-phase" and "from the scenario's [control]" in out.err
+    assert main([*base, "--model", "full", "--control", "none"]) == 0
+    out = capsys.readouterr()
+    assert json.loads(out.out)["control"] == "none" and "[control]" not in out.err
+    assert main([*base, "--model", "minimal"]) == 0
+    out = capsys.readouterr()
+    assert json.loads(out.out)["control"] == "none" and "analysed open loop" in out.err

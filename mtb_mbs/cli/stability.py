@@ -38,7 +38,7 @@ def register(subparsers) -> None:
                         "the Exudyn model's equations); default: %(default)s")
     s.add_argument("--friction", metavar="NAME", help="friction characteristic (e.g. dry, high, "
                    "steep1, steep2, rational-dry)")
-    s.add_argument("--control", choices=STRATEGIES, default="none",
+    s.add_argument("--control", choices=STRATEGIES, default=None,
                    help="supply-voltage state feedback (thesis §3.4): the quarter models (minimal, corner) or the "
                         "full model (inputs: the source voltages of supply.wiring); not the brake frame model")
     s.add_argument("--gain", type=float, metavar="K", help="anti-phase gain k = φ̂/α̂ in Wb/rad "
@@ -335,6 +335,19 @@ def cmd_stability(args) -> int:
     if args.friction:
         overrides["friction.characteristic"] = args.friction
     sc = None if args.scenario is None else load_scenario_checked(args.scenario)
+    if sc is not None and sc.control.active and args.control is None and args.gain is None:
+        from mtb_mbs.cli.common import note
+        ctl = sc.control
+        if args.model == "full":       # the scenario's closed loop is what is analysed
+            args.control, args.gain, args.control_form = ctl.strategy, ctl.gain_Wb_per_rad, ctl.form
+            note(f"control from the scenario's [control]: --control {ctl.strategy}"
+                 + (f" --gain {ctl.gain_Wb_per_rad:g}" if ctl.gain_Wb_per_rad is not None else "")
+                 + f" --control-form {ctl.form} (give --control none for the open loop)")
+        else:
+            note(f"the scenario's [control] ({ctl.strategy}) acts on the full model's source voltages; "
+                 f"the {args.model} model is analysed open loop (its own control: --control)")
+    if args.control is None:
+        args.control = "none"
     p = load_params() if sc is None else sc.params
     if overrides:
         p = params_from_dict(overrides, source="--set/--friction", base=p)
