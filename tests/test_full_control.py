@@ -258,6 +258,7 @@ def test_time_simulation_decays_at_the_closed_loop_rate(k):
     ({"strategy": "anti-phase", "form": "exact"}, "control.form"),
     ({"strategy": "anti-phase", "n_velocities": 1}, "control.n_velocities"),
     ({"strategy": "anti-phase", "colour": 1}, "unknown key 'colour'"),
+    ({"form": "harmonic", "v_min_kmh": 5.0}, r"\[control\] has form, v_min_kmh but no strategy"),
 ])
 def test_bad_control_table_names_file_and_key(tmp_path, table, match):
     from mtb_mbs.model.scenario import load_scenario

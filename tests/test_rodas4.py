@@ -251,3 +251,16 @@ def test_disturbance_has_its_rms_and_band():
     np.testing.assert_allclose(np.sqrt(np.mean(M**2, axis=0)), 2.0, rtol=0.02)
     np.testing.assert_allclose(M[12345], d.moments(t[12345]), rtol=0, atol=0)
     assert not Disturbance().active and np.all(Disturbance().moments(1.0) == 0.0)
+
+
+def test_excitation_settings_without_an_amplitude_are_an_error(tmp_path):
+    """[excitation] with band and lines but no yaw_moment_rms_Nm would silently be no disturbance."""
+    from mtb_mbs.model.params import ParameterError
+    from mtb_mbs.model.scenario import load_scenario
+
+    f = tmp_path / "s.toml"
+    f.write_text("[excitation]\nband_low_hz = 10.0\nn_lines = 32\n")
+    with pytest.raises(ParameterError, match=r"s.toml: \[excitation\] has band_low_hz, n_lines but no yaw_moment_rms_Nm"):
+        load_scenario(f)
+    f.write_text("[excitation]\nyaw_moment_rms_Nm = 0.0\nn_lines = 32\n")     # explicitly off
+    assert not load_scenario(f).excitation.active

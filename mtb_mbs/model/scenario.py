@@ -240,6 +240,10 @@ def load_scenario(scenario: str | Path | None = None) -> Scenario:
             raise ParameterError(f"{ps}: excitation.band_low_hz = {lo!r}: must be < excitation.band_high_hz "
                                  f"= {hi!r}")
     excitation = _check_table(ps, "excitation", ex, Disturbance)
+    if ex and "yaw_moment_rms_Nm" not in ex:   # band, lines or seed without an amplitude: a forgotten key
+        raise ParameterError(f"{ps}: [excitation] has {', '.join(sorted(ex))} but no yaw_moment_rms_Nm, so there "
+                             "would be no disturbance at all; set excitation.yaw_moment_rms_Nm in [0, 1e5) N m "
+                             "(0: off)")
     if sol.min_step_s >= sol.max_step_s:
         raise ParameterError(f"{ps}: solver.min_step_s = {sol.min_step_s:g}: must be < solver.max_step_s "
                              f"= {sol.max_step_s:g}")
@@ -274,6 +278,9 @@ def load_scenario(scenario: str | Path | None = None) -> Scenario:
     elif ctl.gain_Wb_per_rad is not None:
         raise ParameterError(f"{ps}: control.gain_Wb_per_rad is given but control.strategy = 'none' "
                              "(allowed: 'constant-force', 'anti-phase')")
+    elif table.get("control") and "strategy" not in table["control"]:     # settings without a strategy
+        raise ParameterError(f"{ps}: [control] has {', '.join(sorted(table['control']))} but no strategy, so "
+                             "control would be off; set control.strategy ('none', 'constant-force', 'anti-phase')")
     if ctl.strategy == "constant-force" and ctl.gain_Wb_per_rad not in (None, 0.0):
         raise ParameterError(f"{ps}: control.gain_Wb_per_rad = {ctl.gain_Wb_per_rad:g}: only the 'anti-phase' "
                              "strategy has a gain")
