@@ -143,6 +143,16 @@ def test_unreachable_scheduler_is_one_clear_error(tmp_path, monkeypatch, capsys)
     assert "no dask scheduler" in err and "Traceback" not in err
     assert main(["study", str(path), "--scheduler", "tcp://127.0.0.1:9", "-j", "2"]) == 2
     assert "--jobs and --scheduler" in capsys.readouterr().err
+    # a malformed address is refused before any client exists (a half-built one hung 40 s at exit)
+    import distributed
+
+    def no_client(*a, **k):
+        raise AssertionError("a Client was made for a malformed address")
+    monkeypatch.setattr(distributed, "Client", no_client)
+    for bad in ("foo", "tcp://[::1"):
+        assert main(["study", str(path), "-o", str(tmp_path / "o2"), "--scheduler", bad]) == 2
+        err = capsys.readouterr().err
+        assert f"--scheduler {bad}: not a scheduler address" in err and "Traceback" not in err
 
 
 @pytest.mark.slow

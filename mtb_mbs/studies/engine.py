@@ -82,6 +82,13 @@ class Engine:
         if self.scheduler is not None and (not isinstance(self.scheduler, str) or not self.scheduler.strip()):
             raise StudyEngineError(f"scheduler = {self.scheduler!r}: must be an address such as "
                                    "tcp://host:8786")
+        if self.scheduler is not None:   # its form before any Client exists (a half-built one hangs 40 s at exit)
+            from distributed.comm import parse_address, parse_host_port
+            try:
+                parse_host_port(parse_address(self.scheduler)[1])
+            except ValueError as exc:
+                raise StudyEngineError(f"--scheduler {self.scheduler}: not a scheduler address ({exc}); expected "
+                                       "e.g. tcp://host:8786") from None
 
     @property
     def kind(self) -> str:
