@@ -298,3 +298,16 @@ def test_cli_dry_low_damping_continuation_finishes(capsys, tmp_path):
     from mtb_mbs.report.plots import read_plot_meta
     footer = read_plot_meta(tmp_path / "continuation_minimal.png")["footer"]     # like every stability plot
     assert "damping.modal_damping_ratio" in footer and "dry" in footer
+
+
+def test_cli_spent_budget_is_a_note_and_the_partial_branch(capsys, tmp_path):
+    """An exhausted wall-time budget on the command line: one 'mtb-mbs: note:' line and the partial
+    branch, not a Python RuntimeWarning with a source line."""
+    from mtb_mbs.cli import main
+    assert main(["stability", "--model", "minimal", "--friction", "dry", "--set",
+                 "damping.modal_damping_ratio=0.002", "--v-max-kmh", "30", "--n", "30",
+                 "--continuation", "--max-wall-s", "0.1", "--json"]) == 0
+    out = capsys.readouterr()
+    c = json.loads(out.out)["continuation"]["cycles"]
+    assert not c["complete"] and "budget" in c["stop_reason"]
+    assert "mtb-mbs: note: continue_cycles: wall-time budget" in out.err and "RuntimeWarning" not in out.err

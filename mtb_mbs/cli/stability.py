@@ -509,7 +509,17 @@ def continuation(model_name, params, model_options, v_max_kmh, v_min_kmh, contro
         else:
             o = ContinuationOptions(ds=0.5, ds_max=1.0, max_steps=2000, **window)
             method = Collocation(ntst=int(ntst))
-        cb = continue_cycles(pb, options=o, from_hopf=h, method=method)
+        import warnings
+
+        from mtb_mbs.cli.common import note
+        with warnings.catch_warnings(record=True) as caught:   # a spent budget: a note, not a Python warning
+            warnings.simplefilter("always", RuntimeWarning)
+            cb = continue_cycles(pb, options=o, from_hopf=h, method=method)
+        for w in caught:
+            if issubclass(w.category, RuntimeWarning):
+                note(str(w.message))
+            else:
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         out["cycles"] = cb.to_dict()
         out["cycles"]["method"] = cycle_method
         if branches is not None:

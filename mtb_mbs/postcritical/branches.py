@@ -24,7 +24,9 @@ import numpy as np
 
 from mtb_mbs.stability.continuation import (ContinuationOptions, ContinuationProblem, continue_cycles,
                                             continue_equilibria)
+from mtb_mbs.stability.continuation.corrector import _NoConvergence
 from mtb_mbs.stability.continuation.cycle_folds import LPCCurve, continue_lpc_curve
+from mtb_mbs.stability.continuation.problem import ContinuationError
 from mtb_mbs.stability.hopf import find_hopf_points
 
 KMH = 1.0 / 3.6
@@ -163,7 +165,7 @@ def isola_centre(model_at, seed_branch, q_seed: float, v_grid_kmh, *, q_scale: f
             orb = solve_orbit(pb, v * KMH, seed_branch.orbits[i])
             qb = family_branch(model_at, q_seed, orb, q_scale=q_scale, q_bounds=q_bounds,
                                direction=direction, max_steps=max_steps)
-        except Exception:      # noqa: BLE001 - a velocity without a large cycle: skipped
+        except (ContinuationError, _NoConvergence, np.linalg.LinAlgError):   # no large cycle there: skipped
             continue
         qf = [p.param for p in qb.of("LPC")]
         if qf:
