@@ -42,6 +42,7 @@ import dataclasses
 import numpy as np
 
 from mtb_mbs.model import core as mc
+from mtb_mbs.model.power_split import power_split, slip_speed, tile_rows
 from mtb_mbs.model.derived import CORNER_YAW, ModeMatch, attracted_modes, match_frame_mode, mode_name
 from mtb_mbs.mbs.full_rhs import FullModel
 from mtb_mbs.stability.steady import VelocityError
@@ -181,20 +182,9 @@ class FullSystem:
         x0 = self.steady_cached(v_v)
         ev = self._evaluate_rows(self.core, X, v_v)
         ev_veh = self._evaluate_rows(self._core_vehicle, X, v_v)
-        ev0 = self._evaluate_rows(self.core, x0[None, :], v_v)
-        u = ev.u_dot
-        F_N0 = np.tile(ev0.F_N, (N, 1))
-        F_R0 = np.tile(ev0.F_R, (N, 1, 1))
-        F_y0 = np.tile(ev0.F_y, (N, 1))
-        F_v = mc.contact_friction(self.core, ev.v_r, F_N0)
-        F_veh = mc.contact_friction(self.core, ev.v_r, ev_veh.F_N)
-        per_row = {
-            "falling_friction": np.sum((F_v[..., 0] - F_R0[..., 0]) * u[..., 0], axis=-1),
-            "lateral_friction": np.sum((F_v[..., 1] - F_R0[..., 1]) * u[..., 1], axis=-1),
-            "em_coupling": np.sum(np.sum((F_veh - F_v) * u, axis=-1), axis=-1),
-            "motional_eddy": np.sum(np.sum((ev.F_R - F_veh) * u, axis=-1), axis=-1),
-            "self_centring": np.sum((ev.F_y - F_y0) * u[..., 1], axis=-1),
-        }
+        ev0 = tile_rows(self._evaluate_rows(self.core, x0[None, :], v_v), N)
+        per_row = power_split(self.core, ev, ev0, ev_vehicle=ev_veh)
+        per_row.setdefault("lateral_friction", np.zeros(N * 4))   # the full model always reports it
         out = {k: v.reshape(N, 4).sum(axis=1) for k, v in per_row.items()}
         qd = X[:, 12:24]
         out["structural_damping"] = -np.einsum("ni,ij,nj->n", qd, self.D_struct, qd)
@@ -223,7 +213,7 @@ class FullSystem:
         X = np.atleast_2d(np.asarray(X, dtype=float))
         N = X.shape[0]
         ev = self._evaluate_rows(self.core, X, v_v)
-        slip = np.linalg.norm(ev.v_r, axis=-1) if self.core.lateral_friction else np.abs(ev.v_r[..., 0])
+        slip = slip_speed(self.core, ev)
         return {"F_z_total": ev.F_z.sum(axis=-1).reshape(N, 4).sum(axis=1),
                 "v_slip": slip.reshape(N, -1)}
 

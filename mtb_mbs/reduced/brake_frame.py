@@ -25,8 +25,8 @@ from geometry.frame_fe import pivot_transform, yaw_influence_block
 from geometry.modal import mass_matrix
 
 from mtb_mbs.model import core as mc
-from mtb_mbs.reduced.common import (SteadyStateCache, check_velocity, frame_mode_data, one_contact,
-                                    power_split, resolve_params, slip_speed)
+from mtb_mbs.model.power_split import power_split, slip_speed, tile_rows
+from mtb_mbs.reduced.common import SteadyStateCache, check_velocity, frame_mode_data, one_contact, resolve_params
 from mtb_mbs.stability.steady import quasi_steady_state
 
 
@@ -161,7 +161,7 @@ class BrakeFrameModel(SteadyStateCache):
         N = X.shape[0]
         ev = self._forces(X.T, v_v, self.u_B0_V)
         ev0 = self._forces(self.steady_cached(v_v)[:, None], v_v, self.u_B0_V)
-        ev0 = _tile_rows(ev0, N)
+        ev0 = tile_rows(ev0, N)
         P = power_split(self._core_rows, ev, ev0)
         out = {k: v.reshape(N, 4).sum(axis=1) for k, v in P.items()}
         bd = X[:, 4:8]
@@ -193,15 +193,3 @@ class BrakeFrameModel(SteadyStateCache):
                 "structural_damping": bool(np.any(self.D)),
                 "friction": self.params.friction.characteristic,
                 "wiring": self.params.supply.wiring, "regulation": self.params.supply.regulation}
-
-
-def _tile_rows(ev: mc.CoreEval, N: int) -> mc.CoreEval:
-    """Repeat the 4 rows of a single-state evaluation for N states."""
-    def t(a):
-        a = np.asarray(a)
-        if a.ndim >= 1 and a.shape[0] == 4:
-            return np.tile(a, (N,) + (1,) * (a.ndim - 1))
-        return a
-    return mc.CoreEval(*[t(getattr(ev, f)) for f in
-                         ("dy", "gap", "R", "R_eff", "phi_e", "F_z", "F_y", "F_N", "u_dot",
-                          "v_r", "F_R", "F_point", "Q", "phidot", "i", "P_contact")])

@@ -32,6 +32,7 @@ from geometry.modal import mode_pivots
 
 from mtb_mbs.model import core as mc
 from mtb_mbs.model.params import BrakeParams, ParameterError, load_params
+from mtb_mbs.model.power_split import power_split, slip_speed
 from mtb_mbs.stability.steady import VelocityError, quasi_steady_state
 
 KMH = 1.0 / 3.6
@@ -175,49 +176,6 @@ def resolve_params(params) -> BrakeParams:
     if not isinstance(params, BrakeParams):
         raise ParameterError(f"params = {params!r}: must be a BrakeParams (mtb_mbs.model.params.load_params())")
     return params
-
-
-def friction_at(core: mc.CoreModel, v_r, F_N):
-    """F_R(v_r, F_N) with the core's law (x-only when lateral friction is off)."""
-    return mc.contact_friction(core, v_r, F_N)
-
-
-def slip_speed(core: mc.CoreModel, ev: mc.CoreEval):
-    """Sliding speed the friction law sees: |v_r| (in-plane friction) or
-    |v_r,x| (x-only friction of the minimal model), (rows, n_c)."""
-    if core.lateral_friction:
-        return np.linalg.norm(ev.v_r, axis=-1)
-    return np.abs(ev.v_r[..., 0])
-
-
-def power_split(core: mc.CoreModel, ev: mc.CoreEval, ev0: mc.CoreEval):
-    """Mechanical power of the contact and magnetic forces (thesis Eq. 4)
-    split by mechanism (thesis Eq. 5), per state row (sums over magnets and
-    contacts; leading axis = rows).
-
-    F_R(v_r, F_N) = F_R(v_r, F_N0) + [F_R(v_r, F_N) − F_R(v_r, F_N0)]:
-    * "falling_friction": [F_R,x(v_r, F_N0) − F_R0,x] u̇_x (velocity dependence
-      of friction at the quasi-steady normal force),
-    * "lateral_friction": F_R,y(v_r, F_N0) u̇_y (only with lateral friction),
-    * "em_coupling": [F_R(v_r, F_N) − F_R(v_r, F_N0)]·u̇ (the fluctuating
-      magnetic normal force times friction, K_EM,1),
-    * "self_centring": (F_y − F_y0) u̇_y (lateral magnetic force, K_EM,2;
-      its pure stiffness part does no net work over a period).
-    Constant parts (F_R0, F_y0) are subtracted: their work over a closed
-    period is zero (∮u̇ dt = 0), so the period integrals are exact.
-    """
-    u = ev.u_dot
-    F_N0 = np.broadcast_to(ev0.F_N, ev.F_N.shape)
-    F_v = friction_at(core, ev.v_r, F_N0)
-    F_R0 = ev0.F_R
-    out = {
-        "falling_friction": np.sum((F_v[..., 0] - F_R0[..., 0]) * u[..., 0], axis=-1),
-        "em_coupling": np.sum(np.sum((ev.F_R - F_v) * u, axis=-1), axis=-1),
-        "self_centring": np.sum((ev.F_y - ev0.F_y) * u[..., 1], axis=-1),
-    }
-    if core.lateral_friction:
-        out["lateral_friction"] = np.sum((F_v[..., 1] - F_R0[..., 1]) * u[..., 1], axis=-1)
-    return out
 
 
 class SteadyStateCache:
